@@ -1,0 +1,1 @@
+"""Physical components of pilecosim (each one an FMI-style unit with declared ports)."""

@@ -1,0 +1,202 @@
+"""The component contract, written once for native and FMU-backed components.
+
+Call sequence (what the master does, and what a test harness may do by hand)::
+
+    c = SomeComponent(k=..., ...)      # parameters validated here (ParameterError/ValueError)
+    c.setup(t0)                        # parameters are frozen; derived data, state allocated
+    c.set(name, v) / c.get(name)       # initialisation: may be repeated, in any order
+    c.initialise()                     # leave initialisation (e.g. settle to equilibrium
+                                       #   under the current inputs)
+    repeat:
+        c.set(name, v) ...             # inputs for the communication point t_n
+        c.evaluate()                   # refresh outputs that depend directly on inputs
+        c.get(name) ...                # outputs at t_n
+        c.do_step(t_n, h)              # advance from t_n to t_n + h
+    c.terminate()
+
+Optional: ``get_state()`` / ``set_state(s)`` save and restore the complete state (for
+iteration or rollback); ``max_step()`` reports the largest stable step for the current
+parameters.
+
+What each call may raise:
+
+* constructor / parameter assignment: ``ValueError`` (usually :class:`ParameterError`)
+  naming the component, parameter, value and valid range;
+* ``setup``: :class:`ParameterError` for inconsistent parameter combinations;
+* ``set``: ``KeyError`` for an unknown port, ``ValueError`` for a wrong shape;
+* ``do_step``, ``initialise``: any exception; the master re-raises it as
+  :class:`~cosim.errors.ComponentError` with the component's name and the time;
+* ``get_state`` / ``set_state``: ``NotImplementedError`` where unsupported.
+
+Native components are attrs classes (use the :func:`component` decorator) whose ports
+are fields made with :func:`~cosim.ports.parameter`, :func:`~cosim.ports.input_port`,
+:func:`~cosim.ports.output_port` and :func:`~cosim.ports.local_port`.  Input and output
+fields hold the current value as a plain attribute; ``do_step`` updates state outputs in
+place of their attributes, ``evaluate`` updates outputs that depend directly on inputs.
+Derived quantities belong in ``setup`` (parameters may be changed between construction
+and setup, e.g. by ``cosim run --param``).
+"""
+
+from __future__ import annotations
+
+import copy
+import operator
+from collections.abc import Callable, Sequence
+from typing import Any, ClassVar, TypeVar
+
+import attrs
+import numpy as np
+
+from .ports import PORT_KEY, Causality, Port, VarType
+
+__all__ = ["Component", "component"]
+
+T = TypeVar("T")
+
+
+def component(cls: type[T]) -> type[T]:
+    """Make ``cls`` an attrs class suitable as a native component (keyword-only fields)."""
+    return attrs.define(cls, slots=False, kw_only=True, eq=False, repr=True)  # type: ignore[return-value]
+
+
+class Component:
+    """Base class of every component; see the module docstring for the call contract."""
+
+    #: set by System.add; used in error messages.
+    instance_name: str | None = None
+    #: class-level description for inspect/export.
+    description: ClassVar[str] = ""
+
+    # ------------------------------------------------------------------ ports
+    @property
+    def ports(self) -> dict[str, Port]:
+        """All ports of this instance, by name (shapes resolved for current parameters)."""
+        out: dict[str, Port] = {}
+        for field in attrs.fields(type(self)):
+            meta = field.metadata.get(PORT_KEY)
+            if meta is None:
+                continue
+            value = getattr(self, field.name) if meta.causality is Causality.PARAMETER else None
+            out[field.name] = meta.port(field.name, self, value)
+        return out
+
+    def ports_of(self, causality: Causality) -> dict[str, Port]:
+        return {n: p for n, p in self.ports.items() if p.causality is causality}
+
+    @property
+    def parameters(self) -> dict[str, Any]:
+        """Current parameter values by name."""
+        return {n: getattr(self, n) for n in self.ports_of(Causality.PARAMETER)}
+
+    # ------------------------------------------------------------------ contract
+    def setup(self, start_time: float = 0.0) -> None:
+        """Freeze parameters, compute derived data, reset inputs and outputs to start values."""
+        for name, port in self.ports.items():
+            if port.causality is Causality.PARAMETER:
+                continue
+            if port.shape:
+                setattr(self, name, np.array(np.broadcast_to(np.asarray(port.start, float), port.shape)))
+            else:
+                setattr(self, name, port.start)
+
+    def initialise(self) -> None:
+        """Leave initialisation; inputs hold their initial values now."""
+
+    def evaluate(self) -> None:
+        """Refresh outputs that depend directly on inputs (no-op for pure state outputs)."""
+
+    def do_step(self, t: float, h: float) -> None:
+        """Advance from ``t`` to ``t + h``.  Must be overridden."""
+        raise NotImplementedError(f"{type(self).__name__}.do_step is not implemented")
+
+    def terminate(self) -> None:
+        """Release resources; the instance is not used afterwards."""
+
+    def max_step(self) -> float:
+        """Largest stable communication step for the current parameters (``inf``: no limit)."""
+        return float("inf")
+
+    def get_state(self) -> Any:
+        """An opaque copy of the complete state."""
+        return copy.deepcopy({k: v for k, v in vars(self).items()})
+
+    def set_state(self, state: Any) -> None:
+        """Restore a state returned by :meth:`get_state`."""
+        vars(self).update(copy.deepcopy(state))
+
+    # ------------------------------------------------------------------ value access
+    def set(self, name: str, value: Any) -> None:
+        """Set one input (or, before ``setup``, a parameter)."""
+        port = self._port(name)
+        if port.causality is Causality.OUTPUT:
+            raise KeyError(f"{self._label()}: {name!r} is an output and cannot be set")
+        self.make_setter([name])([value])
+
+    def get(self, name: str) -> Any:
+        """Current value of any port (arrays are copies)."""
+        self._port(name)
+        return self.make_getter([name])()[0]
+
+    def make_setter(self, names: Sequence[str]) -> Callable[[Sequence[Any]], None]:
+        """A fast callable setting the given inputs from a sequence of values."""
+        ports = self.ports
+        setters: list[Callable[[Any], None]] = []
+        for name in names:
+            port = ports[name]
+            if port.shape:
+                def set_array(v: Any, _n: str = name, _s: tuple = port.shape) -> None:
+                    arr = np.asarray(v, dtype=float)
+                    if arr.shape != _s:
+                        raise ValueError(f"{self._label()}.{_n}: expected shape {_s}, got {arr.shape}")
+                    getattr(self, _n)[...] = arr
+
+                setters.append(set_array)
+            elif port.causality is Causality.PARAMETER:
+                setters.append(lambda v, _n=name: setattr(self, _n, v))
+            else:
+                conv = port.type.python_type
+                setters.append(lambda v, _n=name, _c=conv: setattr(self, _n, _c(v)))
+        if len(setters) == 1:
+            only = setters[0]
+            return lambda values: only(values[0])
+
+        def set_all(values: Sequence[Any]) -> None:
+            for f, v in zip(setters, values):
+                f(v)
+
+        return set_all
+
+    def make_getter(self, names: Sequence[str]) -> Callable[[], list[Any]]:
+        """A fast callable returning the given ports' values (arrays copied)."""
+        ports = self.ports
+        arrays = [bool(ports[n].shape) for n in names]
+        if not any(arrays):
+            if len(names) == 1:
+                get1 = operator.attrgetter(names[0])
+                return lambda: [get1(self)]
+            getn = operator.attrgetter(*names)
+            return lambda: list(getn(self))
+        gets = [operator.attrgetter(n) for n in names]
+
+        def get_all() -> list[Any]:
+            return [g(self).copy() if a else g(self) for g, a in zip(gets, arrays)]
+
+        return get_all
+
+    # ------------------------------------------------------------------ helpers
+    def _port(self, name: str) -> Port:
+        ports = self.ports
+        if name not in ports:
+            import difflib
+
+            close = difflib.get_close_matches(name, ports, n=3)
+            hint = f"; did you mean {', '.join(close)}?" if close else f"; ports are {', '.join(ports)}"
+            raise KeyError(f"{self._label()}: no port {name!r}{hint}")
+        return ports[name]
+
+    def _label(self) -> str:
+        return self.instance_name or type(self).__name__
+
+
+def is_real_scalar(port: Port) -> bool:
+    return port.type is VarType.REAL and not port.shape

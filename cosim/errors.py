@@ -1,0 +1,56 @@
+"""Exceptions raised by the framework."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+__all__ = ["CosimError", "WiringError", "ComponentError", "ParameterError"]
+
+
+class CosimError(Exception):
+    """Base class of every error this package raises on purpose."""
+
+
+class WiringError(CosimError):
+    """One error for a whole scenario: every wiring problem found, each as ``component.port``.
+
+    ``problems`` holds the individual messages, each naming the port and a suggested fix.
+    """
+
+    def __init__(self, problems: Sequence[str]):
+        self.problems = list(problems)
+        lines = "\n".join(f"  - {p}" for p in self.problems)
+        super().__init__(f"{len(self.problems)} wiring problem(s):\n{lines}")
+
+
+class ComponentError(CosimError):
+    """A component failed: names the component, the simulation time and the cause.
+
+    ``result`` is set by the master to the :class:`~cosim.result.Result` recorded up to
+    the failure, so no work is lost; ``log`` holds log lines the component produced
+    (for FMUs, the FMU's own messages).
+    """
+
+    def __init__(
+        self,
+        component: str,
+        message: str,
+        *,
+        time: float | None = None,
+        log: Sequence[str] = (),
+    ):
+        self.component = component
+        self.time = time
+        self.log = list(log)
+        self.result: Any = None
+        self.message = message
+        when = f" at t = {time:.9g} s" if time is not None else ""
+        text = f"component {component!r}{when}: {message}"
+        if self.log:
+            text += "\n  component log:\n" + "\n".join(f"    {line}" for line in self.log[-20:])
+        super().__init__(text)
+
+
+class ParameterError(CosimError, ValueError):
+    """A parameter or set-up value is invalid (names component, parameter, value, valid range)."""

@@ -1,0 +1,529 @@
+"""Fixed-step master algorithm.
+
+The System's graphs are turned, once, into plain lists of bound callables; the step loop
+then runs on those lists alone.  Time is ``t_n = t0 + n*h`` from the integer counter n.
+
+Jacobi scheme (default), at each communication point t_n:
+  1. propagate: walk the port graph in topological order; a component whose output
+     depends directly on inputs is evaluated once those inputs are set, then its outputs
+     are copied to the inputs they drive.  Every input at t_n thus sees outputs at t_n.
+  2. record (every k-th point), checking recorded values are finite;
+  3. step every component due at n from t_n to t_n + m*h (m its rate).
+Gauss-Seidel: components step one after the other; before each step the outputs are
+propagated again, so a component sees the t_{n+1} outputs of those stepped before it.
+"""
+
+from __future__ import annotations
+
+import fnmatch
+import math
+import sys
+import time as _time
+import warnings
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import networkx as nx
+import numpy as np
+
+from .component import Component
+from .errors import ComponentError, ParameterError
+from .ports import Causality, Port, VarType
+from .result import Result
+from .system import StepSizeWarning, System, UnconnectedInputWarning
+
+__all__ = ["run_system", "Plan", "compile_plan"]
+
+SCHEMES = ("jacobi", "gauss-seidel")
+
+
+class _Clock:
+    __slots__ = ("n",)
+
+    def __init__(self) -> None:
+        self.n = 0
+
+
+class _Extrapolator:
+    """Linear extrapolation of a slow component's state outputs between its steps."""
+
+    def __init__(self, comp: Component, names: list[str], clock: _Clock):
+        self.raw = comp.make_getter(names)
+        self.names = names
+        self.clock = clock
+        self.n_last = 0
+        self.n_prev: int | None = None
+        self.y_last = [np.asarray(v, float) for v in self.raw()]
+        self.y_prev = self.y_last
+
+    def update(self, n_now: int) -> None:
+        self.y_prev, self.n_prev = self.y_last, self.n_last
+        self.y_last, self.n_last = [np.asarray(v, float) for v in self.raw()], n_now
+
+    def getter(self, names: Sequence[str]) -> Callable[[], list[Any]]:
+        idx = [self.names.index(n) for n in names]
+
+        def get() -> list[Any]:
+            if self.n_prev is None or self.clock.n == self.n_last:
+                vals = self.y_last
+            else:
+                f = (self.clock.n - self.n_last) / (self.n_last - self.n_prev)
+                vals = [yl + (yl - yp) * f for yl, yp in zip(self.y_last, self.y_prev)]
+            return [vals[i].copy() if vals[i].ndim else float(vals[i]) for i in idx]
+
+        return get
+
+
+class Plan:
+    """Everything the loop needs, precomputed."""
+
+    def __init__(self) -> None:
+        self.propagate: list[Callable[[], None]] = []
+        self.propagate_owner: list[str] = []
+        self.steppers: list[tuple[str, Callable[[float, float], None], int]] = []
+        self.after_step: dict[str, Callable[[int], None]] = {}
+
+
+def compile_plan(system: System, clock: _Clock) -> Plan:
+    comps = system.components
+    ports = {n: c.ports for n, c in comps.items()}
+    g = system.port_graph(ports)
+    plan = Plan()
+
+    extrapolators: dict[str, _Extrapolator] = {}
+    for name, comp in comps.items():
+        if system.rates[name] > 1 and system.extrapolation[name] == "linear":
+            names = sorted(
+                {
+                    c.source.port
+                    for c in system.connections
+                    if c.source.component == name
+                    and ports[name][c.source.port].is_state_output
+                    and ports[name][c.source.port].type is VarType.REAL
+                }
+            )
+            if names:
+                extrapolators[name] = _Extrapolator(comp, names, clock)
+                plan.after_step[name] = extrapolators[name].update
+
+    by_source: dict[tuple[str, str], list] = {}
+    for conn in system.connections:
+        by_source.setdefault((conn.source.component, conn.source.port), []).append(conn)
+
+    order = list(nx.lexicographical_topological_sort(g, key=lambda node: (node[1], node[0], node[2])))
+    evaluates = {n: type(c).evaluate is not Component.evaluate for n, c in comps.items()}
+    dirty_inputs: dict[str, set[str]] = {n: set(p for p, q in ports[n].items() if q.causality is Causality.INPUT)
+                                         for n in comps}
+    evaluated: set[str] = set()
+    pending: list[tuple[str, str, Any]] = []  # (src comp, dst comp, conn) for batching
+
+    def flush() -> None:
+        # batch consecutive whole-port transfers between the same pair of components
+        i = 0
+        while i < len(pending):
+            src, dst = pending[i][0], pending[i][1]
+            j = i
+            while j < len(pending) and pending[j][0] == src and pending[j][1] == dst:
+                j += 1
+            group = [c for _, _, c in pending[i:j]]
+            plan.propagate.extend(_transfers(comps, ports, group, extrapolators, system))
+            plan.propagate_owner.extend([dst] * (len(plan.propagate) - len(plan.propagate_owner)))
+            i = j
+        pending.clear()
+
+    for kind, comp, pname in order:
+        if kind != "out":
+            continue
+        port = ports[comp][pname]
+        deps = [n for n, p in ports[comp].items() if p.causality is Causality.INPUT] if port.depends_on is None else port.depends_on
+        if evaluates[comp] and deps and (comp not in evaluated or dirty_inputs[comp] & set(deps)):
+            flush()
+            plan.propagate.append(comps[comp].evaluate)
+            plan.propagate_owner.append(comp)
+            evaluated.add(comp)
+            dirty_inputs[comp] = set()
+        for conn in by_source.get((comp, pname), []):
+            pending.append((comp, conn.target.component, conn))
+            dirty_inputs[conn.target.component].add(conn.target.port)
+    flush()
+    # components with feedthrough outputs that nothing read still get evaluated (recording)
+    for comp in comps:
+        if evaluates[comp] and (comp not in evaluated or dirty_inputs[comp]):
+            plan.propagate.append(comps[comp].evaluate)
+            plan.propagate_owner.append(comp)
+
+    for name, comp in comps.items():
+        plan.steppers.append((name, comp.do_step, system.rates[name]))
+    return plan
+
+
+def _transfers(
+    comps: dict[str, Component],
+    ports: dict[str, dict[str, Port]],
+    group: list,
+    extrapolators: dict[str, _Extrapolator],
+    system: System,
+) -> list[Callable[[], None]]:
+    src_name = group[0].source.component
+    dst_name = group[0].target.component
+    src, dst = comps[src_name], comps[dst_name]
+    ex = extrapolators.get(src_name)
+
+    def getter(names: list[str]) -> Callable[[], list[Any]]:
+        if ex is not None and all(n in ex.names for n in names):
+            return ex.getter(names)
+        return src.make_getter(names)
+
+    plain = [c for c in group if c.source.index is None and c.target.index is None]
+    ops: list[Callable[[], None]] = []
+    if plain:
+        get = getter([c.source.port for c in plain])
+        put = dst.make_setter([c.target.port for c in plain])
+        ops.append(lambda get=get, put=put: put(get()))
+    for c in group:
+        if c.source.index is None and c.target.index is None:
+            continue
+        get = getter([c.source.port])
+        si = c.source.index
+        if c.target.index is None:
+            put = dst.make_setter([c.target.port])
+            ops.append(lambda get=get, put=put, si=si: put([get()[0].reshape(-1)[si]]))
+        else:
+            put_el = _element_setter(dst, c.target.port, c.target.index)
+            if si is None:
+                ops.append(lambda get=get, put_el=put_el: put_el(get()[0]))
+            else:
+                ops.append(lambda get=get, put_el=put_el, si=si: put_el(get()[0].reshape(-1)[si]))
+    return ops
+
+
+def _element_setter(comp: Component, name: str, index: int) -> Callable[[Any], None]:
+    custom = getattr(comp, "make_element_setter", None)
+    if custom is not None:
+        return custom(name, index)
+    return lambda v: getattr(comp, name).reshape(-1).__setitem__(index, float(v))
+
+
+# ---------------------------------------------------------------------------- recording
+class _Recorder:
+    def __init__(self, system: System, patterns: Sequence[str] | None, n_rows: int, check_finite: bool):
+        comps = system.components
+        self.names: list[str] = []
+        self.units: dict[str, str] = {}
+        self.descriptions: dict[str, str] = {}
+        self.check_finite = check_finite
+        selected: dict[str, list[tuple[str, Port]]] = {}
+        unmatched = []
+        pats = list(patterns) if patterns is not None else None
+        for pat in pats or []:
+            if not any(
+                fnmatch.fnmatchcase(f"{cn}.{pn}", pat) for cn, c in comps.items() for pn in c.ports
+            ):
+                unmatched.append(pat)
+        if unmatched:
+            from .errors import WiringError
+
+            every = [f"{cn}.{pn}" for cn, c in comps.items() for pn in c.ports]
+            raise WiringError(
+                [f"record pattern {p!r} matches no port; known ports include {', '.join(every[:10])} ..." for p in unmatched]
+            )
+        for cn, comp in comps.items():
+            for pn, port in comp.ports.items():
+                full = f"{cn}.{pn}"
+                if port.type is VarType.STRING:
+                    continue
+                if pats is None:
+                    take = port.causality is Causality.OUTPUT and not port.is_array
+                else:
+                    take = any(fnmatch.fnmatchcase(full, p) for p in pats) and port.causality is not Causality.PARAMETER
+                if take:
+                    selected.setdefault(cn, []).append((pn, port))
+        self.getters: list[Callable[[], list[Any]]] = []
+        self.slots: list[list[tuple[str, np.ndarray]]] = []
+        self.data: dict[str, np.ndarray] = {}
+        for cn, plist in selected.items():
+            comp = comps[cn]
+            self.getters.append(comp.make_getter([pn for pn, _ in plist]))
+            slots = []
+            for pn, port in plist:
+                full = f"{cn}.{pn}"
+                dtype = float if port.type is VarType.REAL else (bool if port.type is VarType.BOOLEAN else np.int64)
+                arr = np.zeros((n_rows, *port.shape), dtype=dtype)
+                self.data[full] = arr
+                self.names.append(full)
+                self.units[full] = port.unit
+                self.descriptions[full] = port.description
+                slots.append((full, arr))
+            self.slots.append(slots)
+        self.time = np.zeros(n_rows)
+        self.rows = 0
+
+    def record(self, t: float) -> str | None:
+        """Store one row; return the name of the first non-finite port, if any."""
+        row = self.rows
+        self.time[row] = t
+        bad = None
+        for get, slots in zip(self.getters, self.slots):
+            for (full, arr), value in zip(slots, get()):
+                arr[row] = value
+        self.rows += 1
+        if self.check_finite:
+            for full, arr in self.data.items():
+                if arr.dtype.kind == "f" and not np.all(np.isfinite(arr[row])):
+                    bad = full
+                    break
+        return bad
+
+    def result(self, metadata: dict[str, Any]) -> Result:
+        n = self.rows
+        return Result(
+            self.time[:n].copy(),
+            {k: v[:n].copy() for k, v in self.data.items()},
+            self.units,
+            self.descriptions,
+            metadata,
+        )
+
+
+# ---------------------------------------------------------------------------- the run
+def _versions() -> dict[str, str]:
+    from importlib import metadata as md
+
+    out = {"python": sys.version.split()[0]}
+    for pkg in ("pilecosim", "numpy", "scipy", "fmpy", "networkx", "attrs", "pythonfmu", "pythonfmu3"):
+        try:
+            out[pkg] = md.version(pkg)
+        except md.PackageNotFoundError:
+            out[pkg] = "not installed"
+    return out
+
+
+def _jsonable(value: Any) -> Any:
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, (np.generic,)):
+        return value.item()
+    if isinstance(value, (int, float, str, bool)) or value is None:
+        return value
+    if isinstance(value, (list, tuple)):
+        return [_jsonable(v) for v in value]
+    return repr(value)
+
+
+def _progress_bar(enabled: bool | None, total: int) -> Any:
+    if enabled is None:
+        enabled = sys.stderr.isatty()
+    if not enabled:
+        return None
+    try:
+        from tqdm import tqdm
+    except ImportError:  # pragma: no cover
+        return None
+    return tqdm(total=total, unit="step", unit_scale=True, desc="cosim", leave=False)
+
+
+def run_system(
+    system: System,
+    *,
+    stop_time: float,
+    step: float,
+    start_time: float = 0.0,
+    record: Sequence[str] | str | None = None,
+    record_every: int = 1,
+    scheme: str = "jacobi",
+    progress: bool | None = None,
+    output: str | None = None,
+    check_finite: bool = True,
+) -> Result:
+    # ---------------------------------------------------------------- set-up checks
+    if scheme not in SCHEMES:
+        raise ParameterError(f"system {system.name!r}: scheme={scheme!r}; use one of {', '.join(SCHEMES)}")
+    if not (isinstance(step, (int, float)) and math.isfinite(step) and step > 0):
+        raise ParameterError(f"system {system.name!r}: step={step!r} s; use a finite step > 0")
+    span = float(stop_time) - float(start_time)
+    n_steps = round(span / step)
+    if span <= 0 or abs(n_steps * step - span) > 1e-6 * step:
+        raise ParameterError(
+            f"system {system.name!r}: stop_time - start_time = {span!r} s is not a whole number of steps "
+            f"h = {step!r} s ({span / step!r} steps); use stop_time = {start_time + max(n_steps, 1) * step!r} "
+            f"or a step that divides {span!r}"
+        )
+    if not isinstance(record_every, int) or record_every < 1:
+        raise ParameterError(f"system {system.name!r}: record_every={record_every!r}; use a whole number >= 1")
+    if isinstance(record, str):
+        record = [record]
+    notes = system.validate()
+    for note in notes:
+        warnings.warn(note, UnconnectedInputWarning, stacklevel=3)
+    comps = system.components
+    for name, rate in system.rates.items():
+        if n_steps % rate:
+            raise ParameterError(
+                f"{name}: rate {rate} does not divide the {n_steps} macro steps of the run; "
+                f"choose a stop time that is a multiple of {rate} steps"
+            )
+    for lim in system.step_limits:
+        if step > lim.h_max:
+            warnings.warn(
+                f"step h = {step:g} s is above the stability limit {lim.h_max:g} s: {lim.reason}",
+                StepSizeWarning,
+                stacklevel=3,
+            )
+
+    t0 = float(start_time)
+    h = float(step)
+    clock = _Clock()
+    # setup, then the stability check each component reports for its parameters
+    for name, comp in comps.items():
+        try:
+            comp.setup(t0)
+        except (ValueError, KeyError) as exc:
+            raise ParameterError(f"{name}: {exc}") from exc
+        except Exception as exc:
+            raise ComponentError(name, f"setup failed: {type(exc).__name__}: {exc}", time=t0) from exc
+    for name, comp in comps.items():
+        limit = comp.max_step()
+        if h * system.rates[name] > limit:
+            raise ParameterError(
+                f"{name}: communication step {h * system.rates[name]:g} s is above this component's stable "
+                f"limit {limit:g} s for its parameters; use step <= {limit / system.rates[name]:g} s"
+            )
+
+    plan = compile_plan(system, clock)
+    n_rows = n_steps // record_every + 1
+    recorder = _Recorder(system, record, n_rows, check_finite)
+    metadata: dict[str, Any] = {
+        "system": system.name,
+        "start_time": t0,
+        "stop_time": float(stop_time),
+        "step": h,
+        "n_steps": n_steps,
+        "record_every": record_every,
+        "scheme": scheme,
+        "rates": dict(system.rates),
+        "extrapolation": dict(system.extrapolation),
+        "parameters": {n: {k: _jsonable(v) for k, v in c.parameters.items()} for n, c in comps.items()},
+        "components": {n: type(c).__name__ for n, c in comps.items()},
+        "connections": [str(c) for c in system.connections],
+        "versions": _versions(),
+        "status": "running",
+    }
+
+    propagate = plan.propagate
+    owners = plan.propagate_owner
+    steppers = plan.steppers
+    after = plan.after_step
+    current = ["(master)"]
+    n = 0
+
+    def do_propagate() -> None:
+        for i, op in enumerate(propagate):
+            try:
+                op()
+            except Exception:
+                current[0] = owners[i]
+                raise
+
+    bar = _progress_bar(progress, n_steps)
+    wall0 = _time.perf_counter()
+    failure: BaseException | None = None
+    try:
+        try:
+            do_propagate()
+            for name, comp in comps.items():
+                current[0] = name
+                comp.initialise()
+                current[0] = "(master)"
+                do_propagate()
+        except Exception as exc:
+            raise _wrap(current[0], exc, t0, "initialise") from exc
+        for ex_name, fn in after.items():
+            fn(0)
+        bar_every = max(1, n_steps // 200)
+        gs = scheme == "gauss-seidel"
+        for n in range(n_steps):
+            t = t0 + n * h
+            clock.n = n
+            try:
+                do_propagate()
+                if n % record_every == 0:
+                    bad = recorder.record(t)
+                    if bad is not None:
+                        raise _NonFinite(bad)
+                for name, do_step, rate in steppers:
+                    if rate == 1:
+                        current[0] = name
+                        if gs:
+                            do_propagate()
+                        do_step(t, h)
+                    elif n % rate == 0:
+                        current[0] = name
+                        if gs:
+                            do_propagate()
+                        do_step(t, h * rate)
+                        if name in after:
+                            after[name](n + rate)
+                current[0] = "(master)"
+            except _NonFinite as exc:
+                comp_name = exc.port.split(".")[0]
+                raise ComponentError(
+                    comp_name, f"non-finite value (NaN or Inf) on recorded port {exc.port}", time=t
+                ) from None
+            except Exception as exc:
+                raise _wrap(current[0], exc, t, "do_step") from exc
+            if bar is not None and n % bar_every == 0:
+                bar.update(bar_every if n + bar_every <= n_steps else n_steps - n)
+        n = n_steps
+        t = t0 + n_steps * h
+        clock.n = n_steps
+        try:
+            do_propagate()
+        except Exception as exc:
+            raise _wrap(current[0], exc, t, "evaluate") from exc
+        if n_steps % record_every == 0:
+            bad = recorder.record(t)
+            if bad is not None:
+                raise ComponentError(bad.split(".")[0], f"non-finite value (NaN or Inf) on recorded port {bad}", time=t)
+        metadata["status"] = "completed"
+    except KeyboardInterrupt:
+        metadata["status"] = "interrupted"
+        metadata["interrupted_at"] = t0 + n * h
+        warnings.warn(
+            f"run interrupted at t = {t0 + n * h:g} s; returning the {recorder.rows} points recorded so far",
+            RuntimeWarning,
+            stacklevel=2,
+        )
+    except ComponentError as exc:
+        failure = exc
+        metadata["status"] = "failed"
+        metadata["error"] = str(exc)
+    finally:
+        if bar is not None:
+            bar.close()
+        metadata["wall_time"] = _time.perf_counter() - wall0
+        for name, comp in comps.items():
+            try:
+                comp.terminate()
+            except Exception as exc:  # pragma: no cover - best effort on the way out
+                warnings.warn(f"{name}: terminate failed: {exc}", RuntimeWarning, stacklevel=2)
+    result = recorder.result(metadata)
+    if output is not None:
+        result.save(output)
+    if failure is not None:
+        failure.result = result  # type: ignore[attr-defined]
+        raise failure
+    return result
+
+
+class _NonFinite(Exception):
+    def __init__(self, port: str):
+        self.port = port
+
+
+def _wrap(component: str, exc: BaseException, t: float, phase: str) -> ComponentError:
+    if isinstance(exc, ComponentError):
+        if exc.time is None:
+            exc.time = t
+        return exc
+    log = getattr(exc, "log", ())
+    return ComponentError(component, f"{phase} failed: {type(exc).__name__}: {exc}", time=t, log=log)
