@@ -56,7 +56,11 @@ T = TypeVar("T")
 
 def component(cls: type[T]) -> type[T]:
     """Make ``cls`` an attrs class suitable as a native component (keyword-only fields)."""
-    return attrs.define(cls, slots=False, kw_only=True, eq=False, repr=True)  # type: ignore[return-value]
+    # on_setattr=NO_OP: attrs would otherwise route every assignment (hot in do_step)
+    # through a Python-level __setattr__; parameters are validated in set() and setup().
+    return attrs.define(  # type: ignore[return-value]
+        cls, slots=False, kw_only=True, eq=False, repr=True, on_setattr=attrs.setters.NO_OP
+    )
 
 
 class Component:
@@ -91,6 +95,7 @@ class Component:
     # ------------------------------------------------------------------ contract
     def setup(self, start_time: float = 0.0) -> None:
         """Freeze parameters, compute derived data, reset inputs and outputs to start values."""
+        attrs.validate(self)  # catches parameters assigned directly after construction
         for name, port in self.ports.items():
             if port.causality is Causality.PARAMETER:
                 continue
@@ -143,7 +148,9 @@ class Component:
         setters: list[Callable[[Any], None]] = []
         for name in names:
             port = ports[name]
-            if port.shape:
+            if port.causality is Causality.PARAMETER:
+                setters.append(lambda v, _n=name: self._set_parameter(_n, v))
+            elif port.shape:
                 def set_array(v: Any, _n: str = name, _s: tuple = port.shape) -> None:
                     arr = np.asarray(v, dtype=float)
                     if arr.shape != _s:
@@ -151,8 +158,6 @@ class Component:
                     getattr(self, _n)[...] = arr
 
                 setters.append(set_array)
-            elif port.causality is Causality.PARAMETER:
-                setters.append(lambda v, _n=name: setattr(self, _n, v))
             else:
                 conv = port.type.python_type
                 setters.append(lambda v, _n=name, _c=conv: setattr(self, _n, _c(v)))
@@ -184,6 +189,14 @@ class Component:
         return get_all
 
     # ------------------------------------------------------------------ helpers
+    def _set_parameter(self, name: str, value: Any) -> None:
+        field = attrs.fields_dict(type(self))[name]
+        if field.converter is not None:
+            value = field.converter(value)
+        if field.validator is not None:
+            field.validator(self, field, value)
+        setattr(self, name, value)
+
     def _port(self, name: str) -> Port:
         ports = self.ports
         if name not in ports:

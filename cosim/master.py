@@ -11,6 +11,10 @@ Jacobi scheme (default), at each communication point t_n:
   3. step every component due at n from t_n to t_n + m*h (m its rate).
 Gauss-Seidel: components step one after the other; before each step the outputs are
 propagated again, so a component sees the t_{n+1} outputs of those stepped before it.
+Multi-rate: a component added with rate m steps at n = 0, m, 2m, ... with step m*h, from
+the inputs at that point.  Having stepped ahead, its state outputs are seen by the others
+either held at its latest value (order 0) or on the line through its last two values
+evaluated at the current t_n (order 1; exact for ramps).
 """
 
 from __future__ import annotations
@@ -45,7 +49,12 @@ class _Clock:
 
 
 class _Extrapolator:
-    """Linear extrapolation of a slow component's state outputs between its steps."""
+    """Order-1 reconstruction of a slow component's state outputs between its steps.
+
+    A component with rate m steps at n = k*m from t_n to t_{n+m}, so between its steps
+    it is *ahead* of the others; the straight line through its last two outputs is then
+    evaluated at the current t_n (interpolating inside the last interval).
+    """
 
     def __init__(self, comp: Component, names: list[str], clock: _Clock):
         self.raw = comp.make_getter(names)
@@ -206,55 +215,63 @@ def _element_setter(comp: Component, name: str, index: int) -> Callable[[Any], N
 
 # ---------------------------------------------------------------------------- recording
 class _Recorder:
+    """Preallocated histories.  Scalars share one float matrix so a row is one numpy store
+    and its finiteness one ``math.isfinite`` of a sum; arrays get their own buffers."""
+
     def __init__(self, system: System, patterns: Sequence[str] | None, n_rows: int, check_finite: bool):
         comps = system.components
-        self.names: list[str] = []
         self.units: dict[str, str] = {}
         self.descriptions: dict[str, str] = {}
         self.check_finite = check_finite
-        selected: dict[str, list[tuple[str, Port]]] = {}
-        unmatched = []
         pats = list(patterns) if patterns is not None else None
-        for pat in pats or []:
-            if not any(
-                fnmatch.fnmatchcase(f"{cn}.{pn}", pat) for cn, c in comps.items() for pn in c.ports
-            ):
-                unmatched.append(pat)
+        every = [f"{cn}.{pn}" for cn, c in comps.items() for pn in c.ports]
+        unmatched = [p for p in pats or [] if not any(fnmatch.fnmatchcase(n, p) for n in every)]
         if unmatched:
             from .errors import WiringError
 
-            every = [f"{cn}.{pn}" for cn, c in comps.items() for pn in c.ports]
             raise WiringError(
-                [f"record pattern {p!r} matches no port; known ports include {', '.join(every[:10])} ..." for p in unmatched]
+                [
+                    f"record pattern {p!r} matches no port; known ports include {', '.join(every[:10])}"
+                    + (" ..." if len(every) > 10 else "")
+                    for p in unmatched
+                ]
             )
+        self.scalar_names: list[str] = []
+        self.scalar_types: list[VarType] = []
+        self.array_names: list[str] = []
+        self.arrays: list[np.ndarray] = []
+        # per component: (getter, [(is_array, index into scalars or arrays)])
+        self.plan: list[tuple[Callable[[], list[Any]], list[tuple[bool, int]], bool]] = []
         for cn, comp in comps.items():
+            chosen: list[tuple[str, Port]] = []
             for pn, port in comp.ports.items():
                 full = f"{cn}.{pn}"
-                if port.type is VarType.STRING:
+                if port.type is VarType.STRING or port.causality is Causality.PARAMETER:
                     continue
                 if pats is None:
                     take = port.causality is Causality.OUTPUT and not port.is_array
                 else:
-                    take = any(fnmatch.fnmatchcase(full, p) for p in pats) and port.causality is not Causality.PARAMETER
+                    take = any(fnmatch.fnmatchcase(full, p) for p in pats)
                 if take:
-                    selected.setdefault(cn, []).append((pn, port))
-        self.getters: list[Callable[[], list[Any]]] = []
-        self.slots: list[list[tuple[str, np.ndarray]]] = []
-        self.data: dict[str, np.ndarray] = {}
-        for cn, plist in selected.items():
-            comp = comps[cn]
-            self.getters.append(comp.make_getter([pn for pn, _ in plist]))
-            slots = []
-            for pn, port in plist:
+                    chosen.append((pn, port))
+            if not chosen:
+                continue
+            slots: list[tuple[bool, int]] = []
+            for pn, port in chosen:
                 full = f"{cn}.{pn}"
-                dtype = float if port.type is VarType.REAL else (bool if port.type is VarType.BOOLEAN else np.int64)
-                arr = np.zeros((n_rows, *port.shape), dtype=dtype)
-                self.data[full] = arr
-                self.names.append(full)
                 self.units[full] = port.unit
                 self.descriptions[full] = port.description
-                slots.append((full, arr))
-            self.slots.append(slots)
+                if port.is_array:
+                    slots.append((True, len(self.arrays)))
+                    self.array_names.append(full)
+                    self.arrays.append(np.zeros((n_rows, *port.shape)))
+                else:
+                    slots.append((False, len(self.scalar_names)))
+                    self.scalar_names.append(full)
+                    self.scalar_types.append(port.type)
+            all_scalar = not any(a for a, _ in slots)
+            self.plan.append((comp.make_getter([pn for pn, _ in chosen]), slots, all_scalar))
+        self.scalars = np.zeros((n_rows, len(self.scalar_names)))
         self.time = np.zeros(n_rows)
         self.rows = 0
 
@@ -262,27 +279,39 @@ class _Recorder:
         """Store one row; return the name of the first non-finite port, if any."""
         row = self.rows
         self.time[row] = t
-        bad = None
-        for get, slots in zip(self.getters, self.slots):
-            for (full, arr), value in zip(slots, get()):
-                arr[row] = value
+        buf: list[Any] = []
+        arrays = self.arrays
+        for get, slots, all_scalar in self.plan:
+            values = get()
+            if all_scalar:
+                buf.extend(values)
+            else:
+                for (is_array, j), v in zip(slots, values):
+                    if is_array:
+                        arrays[j][row] = v
+                    else:
+                        buf.append(v)
+        self.scalars[row] = buf
         self.rows += 1
         if self.check_finite:
-            for full, arr in self.data.items():
-                if arr.dtype.kind == "f" and not np.all(np.isfinite(arr[row])):
-                    bad = full
-                    break
-        return bad
+            if buf and not math.isfinite(math.fsum(abs(float(v)) for v in buf)):
+                for name, v in zip(self.scalar_names, buf):
+                    if not math.isfinite(v):
+                        return name
+            for name, arr in zip(self.array_names, arrays):
+                if not np.isfinite(arr[row]).all():
+                    return name
+        return None
 
     def result(self, metadata: dict[str, Any]) -> Result:
         n = self.rows
-        return Result(
-            self.time[:n].copy(),
-            {k: v[:n].copy() for k, v in self.data.items()},
-            self.units,
-            self.descriptions,
-            metadata,
-        )
+        data: dict[str, np.ndarray] = {}
+        dtypes = {VarType.REAL: float, VarType.INTEGER: np.int64, VarType.BOOLEAN: bool}
+        for j, (name, vtype) in enumerate(zip(self.scalar_names, self.scalar_types)):
+            data[name] = self.scalars[:n, j].astype(dtypes[vtype])
+        for name, arr in zip(self.array_names, self.arrays):
+            data[name] = arr[:n].copy()
+        return Result(self.time[:n].copy(), data, self.units, self.descriptions, metadata)
 
 
 # ---------------------------------------------------------------------------- the run

@@ -19,6 +19,8 @@ from typing import Any
 import attrs
 import numpy as np
 
+from .errors import ParameterError
+
 __all__ = [
     "Causality",
     "Variability",
@@ -131,20 +133,20 @@ def positive(instance: Any, attribute: attrs.Attribute, value: Any) -> None:
     """attrs validator: strictly positive finite number (or array of them)."""
     arr = np.asarray(value, dtype=float)
     if not (np.all(np.isfinite(arr)) and np.all(arr > 0)):
-        raise ValueError(_bad(instance, attribute, value, "a finite value > 0"))
+        raise ParameterError(_bad(instance, attribute, value, "a finite value > 0"))
 
 
 def non_negative(instance: Any, attribute: attrs.Attribute, value: Any) -> None:
     """attrs validator: finite number >= 0 (or array of them)."""
     arr = np.asarray(value, dtype=float)
     if not (np.all(np.isfinite(arr)) and np.all(arr >= 0)):
-        raise ValueError(_bad(instance, attribute, value, "a finite value >= 0"))
+        raise ParameterError(_bad(instance, attribute, value, "a finite value >= 0"))
 
 
 def finite(instance: Any, attribute: attrs.Attribute, value: Any) -> None:
     """attrs validator: finite number (or array of them)."""
     if not np.all(np.isfinite(np.asarray(value, dtype=float))):
-        raise ValueError(_bad(instance, attribute, value, "a finite number"))
+        raise ParameterError(_bad(instance, attribute, value, "a finite number"))
 
 
 def in_range(low: float, high: float, *, low_open: bool = False, high_open: bool = False) -> Callable:
@@ -158,7 +160,7 @@ def in_range(low: float, high: float, *, low_open: bool = False, high_open: bool
         if not ok:
             lb = "(" if low_open else "["
             hb = ")" if high_open else "]"
-            raise ValueError(_bad(instance, attribute, value, f"a value in {lb}{low:g}, {high:g}{hb}"))
+            raise ParameterError(_bad(instance, attribute, value, f"a value in {lb}{low:g}, {high:g}{hb}"))
 
     return check
 
@@ -257,14 +259,15 @@ def _field(
         default: Any = attrs.Factory(make, takes_self=True)
     else:
         default = start
-    on_setattr = [attrs.setters.convert, attrs.setters.validate] if causality is Causality.PARAMETER else []
+    # No on_setattr hooks: attrs would then route *every* attribute assignment of the
+    # class through a Python-level __setattr__, which the step loop cannot afford.
+    # Parameters are validated on construction, by Component.set, and again in setup.
     return attrs.field(
         default=default,
         validator=validator,
         converter=converter,
         init=init,
         metadata={PORT_KEY: meta},
-        on_setattr=on_setattr if on_setattr else attrs.setters.NO_OP,
         kw_only=True,
     )
 

@@ -88,9 +88,10 @@ class System:
     def add(self, name: str, component: Component, *, rate: int = 1, extrapolation: str = "hold") -> Component:
         """Add ``component`` as ``name``.
 
-        ``rate`` m > 1 steps it every m-th macro step (with step m*h); between its steps
-        the others see its state outputs held (``"hold"``, order 0) or linearly
-        extrapolated from its last two steps (``"linear"``, order 1).
+        ``rate`` m > 1 steps it every m-th macro step (with step m*h) from the inputs at
+        that point; between its steps the others see its state outputs held at its latest
+        value (``"hold"``, order 0) or on the straight line through its last two values
+        evaluated at the current time (``"linear"``, order 1).
         """
         if not isinstance(name, str) or not _NAME_RE.match(name):
             self._problems.append(
@@ -203,11 +204,11 @@ class System:
             tp = ports[conn.target.component][conn.target.port]
             if sp.causality is not Causality.OUTPUT:
                 fix = " ; the ends look swapped: connect(output, input)" if tp.causality is Causality.OUTPUT else ""
-                problems.append(f"{conn.source}: is a {sp.causality.value}, a connection must start at an output{fix}")
+                problems.append(f"{conn.source}: is {_article(sp.causality.value)}, a connection must start at an output{fix}")
                 ok = False
             if tp.causality is not Causality.INPUT:
                 problems.append(
-                    f"{conn.target}: is a {tp.causality.value}, a connection must end at an input"
+                    f"{conn.target}: is {_article(tp.causality.value)}, a connection must end at an input"
                     + (f"; inputs of {conn.target.component}: {', '.join(_inputs(ports[conn.target.component]))}"
                        if _inputs(ports[conn.target.component]) else "")
                 )
@@ -357,6 +358,10 @@ class System:
             for out, inp in data["connections"]:
                 lines.append(f"  {a}.{out} -> {b}.{inp}")
         return "\n".join(lines)
+
+
+def _article(word: str) -> str:
+    return f"{'an' if word[0] in 'aeiou' else 'a'} {word}"
 
 
 def _inputs(pmap: dict[str, Port]) -> list[str]:

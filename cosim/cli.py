@@ -1,0 +1,237 @@
+"""The ``cosim`` command line: run, export, inspect, graph, list.
+
+    cosim run [SCENARIO] [--param comp.name=value | name=value ...] [--stop T] [--step H] [-o FILE]
+    cosim export module:Class -o file.fmu [--fmi 2|3] [--param name=value ...]
+    cosim inspect FMU-or-module:Class
+    cosim graph SCENARIO [-o picture.png]
+    cosim list
+"""
+
+from __future__ import annotations
+
+import argparse
+import ast
+import importlib
+import sys
+import warnings
+from pathlib import Path
+from typing import Any
+
+__all__ = ["main"]
+
+
+def _value(text: str) -> Any:
+    try:
+        return ast.literal_eval(text)
+    except (ValueError, SyntaxError):
+        return text
+
+
+def _split_params(items: list[str]) -> tuple[dict[str, Any], dict[str, Any]]:
+    """``comp.name=value`` -> component parameters; ``name=value`` -> scenario options."""
+    comp: dict[str, Any] = {}
+    opts: dict[str, Any] = {}
+    for item in items:
+        if "=" not in item:
+            raise SystemExit(f"cosim: --param {item!r}: write comp.name=value (component) or name=value (scenario)")
+        key, _, raw = item.partition("=")
+        (comp if "." in key else opts)[key.strip()] = _value(raw.strip())
+    return comp, opts
+
+
+def _load_class(ref: str) -> type:
+    if ":" not in ref:
+        raise SystemExit(f"cosim: {ref!r}: write module:Class, e.g. components.oscillator:Mass")
+    mod, _, cls = ref.partition(":")
+    try:
+        module = importlib.import_module(mod)
+    except ImportError as exc:
+        raise SystemExit(f"cosim: cannot import module {mod!r}: {exc}") from exc
+    try:
+        return getattr(module, cls)
+    except AttributeError:
+        raise SystemExit(f"cosim: module {mod!r} has no {cls!r}") from None
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from .errors import ComponentError, CosimError
+    from .scenario import load_scenario
+
+    scenario = load_scenario(args.scenario)
+    comp_params, options = _split_params(args.param or [])
+    system = scenario.make(**options)
+    for ref, value in comp_params.items():
+        system.set_parameter(ref, value)
+    stop = args.stop if args.stop is not None else scenario.stop_time
+    step = args.step if args.step is not None else scenario.step
+    out = Path(args.output) if args.output else Path("out") / f"{scenario.name}.npz"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    record = args.record or scenario.record
+    print(f"cosim: running {scenario.name!r} to t = {stop:g} s with h = {step:g} s ({round(stop / step)} steps)")
+    status = 0
+    try:
+        result = system.run(
+            stop, step, record=record, record_every=args.record_every or scenario.record_every,
+            progress=args.progress, output=str(out),
+        )
+    except ComponentError as exc:
+        print(f"cosim: run failed: {exc}", file=sys.stderr)
+        if exc.result is not None:
+            print(f"cosim: {len(exc.result.time)} points recorded before the failure were saved to {out}",
+                  file=sys.stderr)
+        return 2
+    except CosimError as exc:
+        print(f"cosim: {exc}", file=sys.stderr)
+        return 2
+    print(f"cosim: {result.status}: {len(result.time)} points of {len(result)} series -> {out}")
+    if result.status != "completed":
+        status = 130
+    if scenario.key_numbers is not None and result.status == "completed":
+        for k, v in scenario.key_numbers(result).items():
+            print(f"    {k} = {v:.6g}")
+    if scenario.plot is not None and not args.no_plot:
+        plot_dir = Path(args.plot_dir) if args.plot_dir else out.parent
+        plot_dir.mkdir(parents=True, exist_ok=True)
+        for path in scenario.plot(result, plot_dir):
+            print(f"    plot: {path}")
+    return status
+
+
+def cmd_export(args: argparse.Namespace) -> int:
+    from .export import export_fmu
+
+    cls = _load_class(args.target)
+    _, params = _split_params(args.param or [])
+    path = export_fmu(cls, args.output, fmi_version=args.fmi, parameters=params or None)
+    print(f"cosim: exported {args.target} as FMI {args.fmi}.0 co-simulation FMU -> {path}")
+    return 0
+
+
+def cmd_inspect(args: argparse.Namespace) -> int:
+    target = args.target
+    if target.lower().endswith(".fmu"):
+        from .fmu import FMUComponent
+
+        comp = FMUComponent(target)
+        title = f"{target} ({comp.description})" if getattr(comp, "description", "") else target
+    else:
+        cls = _load_class(target)
+        comp = cls()
+        title = f"{target}: {getattr(cls, 'description', '') or (cls.__doc__ or '').strip().splitlines()[0]}"
+    print(title)
+    print(port_table(comp.ports))
+    return 0
+
+
+def port_table(ports: dict[str, Any]) -> str:
+    rows = [("name", "causality", "type", "shape", "unit", "start", "depends on", "description")]
+    for name, p in ports.items():
+        start = p.start
+        if hasattr(start, "shape") and getattr(start, "size", 1) > 4:
+            start = f"array{tuple(start.shape)}"
+        deps = "" if p.causality.value != "output" else ("(state)" if p.depends_on == () else
+                                                        "all inputs" if p.depends_on is None else ",".join(p.depends_on))
+        rows.append((name, p.causality.value, p.type.value, "x".join(map(str, p.shape)) or "-", p.unit or "-",
+                     f"{start:.6g}" if isinstance(start, float) else str(start), deps, p.description))
+    widths = [min(max(len(str(r[i])) for r in rows), 40) for i in range(len(rows[0]))]
+    lines = []
+    for j, r in enumerate(rows):
+        lines.append("  ".join(str(c)[:40].ljust(w) for c, w in zip(r, widths)).rstrip())
+        if j == 0:
+            lines.append("  ".join("-" * w for w in widths))
+    return "\n".join(lines)
+
+
+def cmd_graph(args: argparse.Namespace) -> int:
+    from .scenario import load_scenario
+
+    scenario = load_scenario(args.scenario)
+    system = scenario.make()
+    print(system.describe())
+    out = Path(args.output) if args.output else Path("out") / f"{scenario.name}_graph.png"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    draw_graph(system, out)
+    print(f"cosim: wiring picture -> {out}")
+    return 0
+
+
+def draw_graph(system: Any, path: Path) -> Path:
+    import networkx as nx
+
+    from .plotting import figure
+
+    g = system.graph
+    fig, ax = figure(1, 1, figsize=(9, 6))
+    pos = nx.circular_layout(g) if len(g) > 2 else nx.spring_layout(g, seed=1)
+    nx.draw_networkx_nodes(g, pos, ax=ax, node_size=2200, node_color="#cfe3f7", edgecolors="#1f4e79")
+    nx.draw_networkx_labels(g, pos, ax=ax, font_size=9)
+    nx.draw_networkx_edges(g, pos, ax=ax, arrows=True, arrowsize=18, node_size=2200,
+                           connectionstyle="arc3,rad=0.12")
+    labels = {(a, b): "\n".join(f"{o}->{i}" for o, i in d["connections"]) for a, b, d in g.edges(data=True)}
+    nx.draw_networkx_edge_labels(g, pos, edge_labels=labels, ax=ax, font_size=7, label_pos=0.4,
+                                 connectionstyle="arc3,rad=0.12")
+    ax.set_title(f"{system.name}: components and connections (output -> input)")
+    ax.axis("off")
+    fig.savefig(path, dpi=110)
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)
+    return path
+
+
+def cmd_list(args: argparse.Namespace) -> int:
+    from .scenario import list_scenarios, load_scenario
+
+    for name in list_scenarios():
+        print(f"{name:16s} {load_scenario(name).description}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="cosim", description="pilecosim co-simulation command line")
+    sub = ap.add_subparsers(dest="command", required=True)
+    r = sub.add_parser("run", help="run a scenario (default: the single-blow scenario)")
+    r.add_argument("scenario", nargs="?", default=None)
+    r.add_argument("--param", "-p", action="append", metavar="comp.name=value", help="component parameter or scenario option")
+    r.add_argument("--stop", type=float, help="stop time [s]")
+    r.add_argument("--step", type=float, help="macro step [s]")
+    r.add_argument("-o", "--output", help="result file (.npz); default out/<scenario>.npz")
+    r.add_argument("--record", action="append", metavar="PATTERN", help="ports to record (glob), repeatable")
+    r.add_argument("--record-every", type=int, default=None, help="record every k-th step")
+    r.add_argument("--plot-dir", help="directory for plots (default: next to the result)")
+    r.add_argument("--no-plot", action="store_true")
+    r.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
+                   help="progress bar (default: on when the terminal is interactive)")
+    r.set_defaults(func=cmd_run)
+    e = sub.add_parser("export", help="export a native component as an FMU")
+    e.add_argument("target", metavar="module:Class")
+    e.add_argument("-o", "--output", required=True)
+    e.add_argument("--fmi", type=int, choices=(2, 3), default=2)
+    e.add_argument("--param", "-p", action="append", metavar="name=value")
+    e.set_defaults(func=cmd_export)
+    i = sub.add_parser("inspect", help="table of ports of an FMU or a native component")
+    i.add_argument("target", metavar="FMU-or-module:Class")
+    i.set_defaults(func=cmd_inspect)
+    g = sub.add_parser("graph", help="print and draw a scenario's wiring")
+    g.add_argument("scenario")
+    g.add_argument("-o", "--output", help="picture file (.png)")
+    g.set_defaults(func=cmd_graph)
+    ls = sub.add_parser("list", help="list scenarios")
+    ls.set_defaults(func=cmd_list)
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    from .errors import CosimError
+
+    args = build_parser().parse_args(argv)
+    warnings.simplefilter("default")
+    try:
+        return int(args.func(args) or 0)
+    except (CosimError, KeyError) as exc:
+        print(f"cosim: {exc.args[0] if isinstance(exc, KeyError) and exc.args else exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,57 @@
+"""The cosim command line, run in-process."""
+
+import numpy as np
+import pytest
+
+from cosim import Result
+from cosim.cli import main
+
+
+def test_run_writes_result_and_plot(tmp_path, capsys):
+    out = tmp_path / "osc.npz"
+    code = main(["run", "two_mass", "-p", "spring.k=50", "-p", "m_b=3.0", "--stop", "1.0", "--step", "0.002",
+                 "-o", str(out), "--no-progress"])
+    assert code == 0
+    r = Result.load(out)
+    assert r.metadata["parameters"]["spring"]["k"] == 50
+    assert r.metadata["parameters"]["b"]["m"] == 3.0
+    assert r.metadata["step"] == 0.002 and len(r.time) == 501
+    assert (tmp_path / "two_mass.png").stat().st_size > 10_000
+    assert "max_error_x_a" in capsys.readouterr().out
+
+
+def test_run_reports_bad_parameters_clearly(tmp_path, capsys):
+    assert main(["run", "two_mass", "-p", "spring.k=-5", "-o", str(tmp_path / "x.npz")]) == 2
+    err = capsys.readouterr().err
+    assert "spring" in err and "'k'" in err and "-5" in err and "> 0" in err
+    assert main(["run", "two_mass", "-p", "stiffness=5", "-o", str(tmp_path / "x.npz")]) == 2
+    assert "unknown option(s) 'stiffness'" in capsys.readouterr().err
+    assert main(["run", "two_mas"]) == 2
+    assert "did you mean two_mass" in capsys.readouterr().err
+
+
+def test_run_stop_not_multiple_of_step(tmp_path, capsys):
+    assert main(["run", "two_mass", "--stop", "1.0005", "--step", "0.001", "-o", str(tmp_path / "x.npz")]) == 2
+    assert "not a whole number of steps" in capsys.readouterr().err
+
+
+def test_graph_prints_wiring_and_draws_it(tmp_path, capsys):
+    pic = tmp_path / "g.png"
+    assert main(["graph", "two_mass", "-o", str(pic)]) == 0
+    text = capsys.readouterr().out
+    assert "spring.F_a -> a.F" in text and "a.x -> spring.x_a" in text
+    assert pic.stat().st_size > 10_000
+
+
+def test_inspect_native_component(capsys):
+    assert main(["inspect", "components.oscillator:SpringDamper"]) == 0
+    text = capsys.readouterr().out
+    line = next(l for l in text.splitlines() if l.startswith("F_a"))
+    assert "output" in line and "N" in line and "x_a,x_b,v_a,v_b" in line
+    line = next(l for l in text.splitlines() if l.startswith("c "))
+    assert "parameter" in line and "N.s/m" in line
+
+
+def test_list_shows_scenarios(capsys):
+    assert main(["list"]) == 0
+    assert "two_mass" in capsys.readouterr().out

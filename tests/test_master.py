@@ -1,0 +1,228 @@
+"""Master algorithm: time grid, propagation order, schemes, multi-rate, failures, results."""
+
+import math
+import warnings
+
+import numpy as np
+import pytest
+
+from cosim import Component, ComponentError, ParameterError, Result, System, component, input_port, output_port
+from cosim import local_port, parameter
+from cosim.system import StepSizeWarning
+from cosim.testing import run_isolated
+from scenarios import two_mass
+
+
+@component
+class Clock(Component):
+    """State output equal to the time of the communication point."""
+
+    y: float = output_port(0.0, unit="s")
+    seen: list = None  # times passed to do_step
+
+    def setup(self, start_time=0.0):
+        super().setup(start_time)
+        self.y = start_time
+        self.t0 = start_time
+        self.seen = []
+
+    def do_step(self, t, h):
+        # the next communication time, computed as the master does (t0 + n*h)
+        self.seen.append(t)
+        n_next = round((t - self.t0) / h) + 1
+        self.y = self.t0 + n_next * h
+
+
+@component
+class Double(Component):
+    u: float = input_port(0.0, unit="s")
+    y: float = output_port(0.0, unit="s", depends_on=("u",))
+
+    def evaluate(self):
+        self.y = 2.0 * self.u
+
+    def do_step(self, t, h):
+        pass
+
+
+@component
+class Probe(Component):
+    """Remembers the input it had at each step."""
+
+    u: float = input_port(0.0, unit="s")
+    last: float = local_port(0.0, unit="s")
+    seen: list = None
+
+    def setup(self, start_time=0.0):
+        super().setup(start_time)
+        self.seen = []
+
+    def do_step(self, t, h):
+        self.seen.append(self.u)
+        self.last = self.u
+
+
+@component
+class Faulty(Component):
+    fail_at: int = parameter(5, unit="1")
+    kind: str = parameter("error")
+    y: float = output_port(0.0, unit="m")
+    n: int = local_port(0)
+
+    def do_step(self, t, h):
+        self.n += 1
+        self.y = float(self.n)
+        if self.n == self.fail_at:
+            if self.kind == "error":
+                raise RuntimeError("solver diverged")
+            if self.kind == "nan":
+                self.y = math.nan
+            if self.kind == "interrupt":
+                raise KeyboardInterrupt
+
+
+def test_time_comes_from_integer_counter():
+    s = System()
+    clock = s.add("clock", Clock())
+    s.run(0.1 + 1000 * 0.1, 0.1, start_time=0.1, record=["clock.y"])
+    expected = [0.1 + n * 0.1 for n in range(1000)]
+    assert clock.seen == expected
+    summed = [0.1]
+    for _ in range(999):
+        summed.append(summed[-1] + 0.1)
+    assert summed != expected  # the naive sum drifts: the test can tell the two apart
+
+
+def test_stop_time_must_be_whole_number_of_steps():
+    s = System()
+    s.add("clock", Clock())
+    with pytest.raises(ParameterError, match=r"not a whole number of steps.*use stop_time"):
+        s.run(1.05, 0.1)
+    with pytest.raises(ParameterError, match="step=-1"):
+        s.run(1.0, -1)
+
+
+def test_jacobi_inputs_see_outputs_at_same_instant_through_feedthrough():
+    s = System()
+    s.add("probe", Probe())  # added first: order must come from the graph, not from add order
+    s.add("double", Double())
+    s.add("clock", Clock())
+    s.connect("clock.y", "double.u")
+    s.connect("double.y", "probe.u")
+    r = s.run(1.0, 0.01, record=["probe.u", "clock.y"])
+    h = 0.01
+    assert s["probe"].seen == [2.0 * (n * h) for n in range(100)]
+    np.testing.assert_array_equal(r["probe.u"], 2.0 * r["clock.y"])
+
+
+def test_gauss_seidel_sees_outputs_of_components_stepped_before():
+    def build():
+        s = System()
+        s.add("clock", Clock())
+        s.add("probe", Probe())
+        s.connect("clock.y", "probe.u")
+        return s
+
+    s = build()
+    s.run(0.1, 0.01, scheme="jacobi", record=[])
+    assert s["probe"].seen == [n * 0.01 for n in range(10)]
+    s = build()
+    s.run(0.1, 0.01, scheme="gauss-seidel", record=[])
+    assert s["probe"].seen == [(n + 1) * 0.01 for n in range(10)]
+    with pytest.raises(ParameterError, match="scheme='rk4'"):
+        build().run(0.1, 0.01, scheme="rk4")
+
+
+@pytest.mark.parametrize("order, exact", [("hold", False), ("linear", True)])
+def test_multirate_hold_and_linear_extrapolation(order, exact):
+    h, m = 0.01, 4
+    s = System()
+    s.add("slow", Clock(), rate=m, extrapolation=order)
+    s.add("probe", Probe())
+    s.connect("slow.y", "probe.u")
+    s.run(0.4, h, record=[])
+    seen = np.array(s["probe"].seen)
+    t = np.arange(40) * h
+    assert s["slow"].seen == [n * h for n in range(0, 40, m)]
+    if exact:  # a ramp is reconstructed exactly from the slow component's last two outputs
+        np.testing.assert_allclose(seen, t, rtol=0, atol=1e-15)
+    else:  # held at the slow component's latest output (it has stepped ahead to k*m*h)
+        np.testing.assert_allclose(seen, -(-np.arange(40) // m) * m * h, rtol=1e-15)
+
+
+def test_rate_must_divide_the_run():
+    s = System()
+    s.add("slow", Clock(), rate=3)
+    with pytest.raises(ParameterError, match="rate 3 does not divide the 10 macro steps"):
+        s.run(0.1, 0.01)
+
+
+def test_component_error_names_component_time_and_cause_and_keeps_results(tmp_path):
+    s = System()
+    s.add("f", Faulty(fail_at=5))
+    out = tmp_path / "partial.npz"
+    with pytest.raises(ComponentError) as info:
+        s.run(1.0, 0.1, output=str(out))
+    err = info.value
+    assert err.component == "f" and err.time == pytest.approx(0.4)
+    assert "solver diverged" in str(err) and "'f'" in str(err) and "t = 0.4" in str(err)
+    assert err.result.status == "failed"
+    np.testing.assert_array_equal(err.result["f.y"], [0.0, 1.0, 2.0, 3.0, 4.0])
+    saved = Result.load(out)
+    np.testing.assert_array_equal(saved["f.y"], err.result["f.y"])
+
+
+def test_non_finite_recorded_value_stops_the_run():
+    s = System()
+    s.add("f", Faulty(fail_at=3, kind="nan"))
+    with pytest.raises(ComponentError, match=r"non-finite value.*f\.y") as info:
+        s.run(1.0, 0.1)
+    assert info.value.time == pytest.approx(0.3)
+    y = info.value.result["f.y"]  # the rows before, and the offending row itself
+    assert len(y) == 4 and np.isnan(y[-1]) and np.all(np.isfinite(y[:-1]))
+
+
+def test_interrupted_run_returns_what_was_recorded(tmp_path):
+    s = System()
+    s.add("f", Faulty(fail_at=4, kind="interrupt"))
+    out = tmp_path / "interrupted.npz"
+    with pytest.warns(RuntimeWarning, match="interrupted"):
+        r = s.run(1.0, 0.1, output=str(out))
+    assert r.status == "interrupted"
+    np.testing.assert_array_equal(r["f.y"], [0.0, 1.0, 2.0, 3.0])
+    assert Result.load(out).status == "interrupted"
+
+
+def test_step_limits_warn_and_component_limits_raise():
+    s = two_mass.build(k=100.0)
+    with pytest.warns(StepSizeWarning, match="omega\\*h < 2"):
+        s.run(1.0, 0.2, record=[])
+    mono = two_mass.build(k=100.0, monolithic=True)
+    with pytest.raises(ParameterError, match=r"osc: communication step 0.2 s is above .* stable limit"):
+        mono.run(1.0, 0.2)
+
+
+def test_result_roundtrip_is_lossless(tmp_path):
+    r = run_isolated(Clock(), step=0.1, stop_time=1.0)
+    r.metadata["note"] = "x"
+    r2 = Result.load(r.save(tmp_path / "r.npz"))
+    assert r2.time.tobytes() == r.time.tobytes()
+    assert r2["dut.y"].tobytes() == r["dut.y"].tobytes()
+    assert r2.units == {"dut.y": "s"} and r2.metadata["note"] == "x"
+    assert r2.metadata["scheme"] == "jacobi" and r2.metadata["step"] == 0.1
+    assert "numpy" in r2.metadata["versions"]
+    lines = (r.to_csv(tmp_path / "r.csv")).read_text().splitlines()
+    assert lines[0] == "time,dut.y" and lines[1] == "s,s" and len(lines) == 2 + 11
+
+
+def test_recording_every_k_and_bad_pattern():
+    from cosim import WiringError
+
+    s = System()
+    s.add("clock", Clock())
+    r = s.run(1.0, 0.1, record=["clock.*"], record_every=3)
+    np.testing.assert_array_equal(r.time, [0 * 0.1, 3 * 0.1, 6 * 0.1, 9 * 0.1])
+    s = System()
+    s.add("clock", Clock())
+    with pytest.raises(WiringError, match="'pile.\\*' matches no port"):
+        s.run(1.0, 0.1, record=["pile.*"])
