@@ -348,7 +348,7 @@ def _progress_bar(enabled: bool | None, total: int) -> Any:
         from tqdm import tqdm
     except ImportError:  # pragma: no cover
         return None
-    return tqdm(total=total, unit="step", unit_scale=True, desc="cosim", leave=False)
+    return tqdm(total=total, unit="step", unit_scale=True, desc="cosim", leave=True)
 
 
 def run_system(
@@ -500,8 +500,8 @@ def run_system(
                 ) from None
             except Exception as exc:
                 raise _wrap(current[0], exc, t, "do_step") from exc
-            if bar is not None and n % bar_every == 0:
-                bar.update(bar_every if n + bar_every <= n_steps else n_steps - n)
+            if bar is not None and ((n + 1) % bar_every == 0 or n + 1 == n_steps):
+                bar.update(n + 1 - bar.n)
         n = n_steps
         t = t0 + n_steps * h
         clock.n = n_steps

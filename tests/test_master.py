@@ -226,3 +226,58 @@ def test_recording_every_k_and_bad_pattern():
     s.add("clock", Clock())
     with pytest.raises(WiringError, match="'pile.\\*' matches no port"):
         s.run(1.0, 0.1, record=["pile.*"])
+
+
+@component
+class Vec3(Component):
+    """Array state output y (= step count times [1, 2, 3]) and an array input it remembers."""
+
+    u: np.ndarray = input_port(0.0, unit="m", shape=(3,))
+    s: float = input_port(0.0, unit="m")
+    y: np.ndarray = output_port(0.0, unit="m", shape=(3,))
+    seen_u: list = None
+    seen_s: list = None
+
+    def setup(self, start_time=0.0):
+        super().setup(start_time)
+        self.seen_u, self.seen_s, self.k = [], [], 0
+
+    def do_step(self, t, h):
+        self.seen_u.append(self.u.copy())
+        self.seen_s.append(self.s)
+        self.k += 1
+        self.y[...] = self.k * np.array([1.0, 2.0, 3.0])  # in place: the master must copy
+
+
+def test_whole_and_element_wise_array_connections():
+    s = System()
+    s.add("a", Vec3())
+    s.add("b", Vec3())
+    s.add("m", Clock())
+    s.connect("a.y", "b.u")  # whole array
+    s.connect("a.y[2]", "b.s")  # one element to a scalar
+    s.connect("b.y[0]", "a.u[1]")  # one element to one element
+    with pytest.warns(UserWarning, match=r"a.u \(2 of 3 elements\), a.s"):
+        r = s.run(0.05, 0.01, record=["a.y", "b.u", "a.u"])
+    assert r["a.y"].shape == (6, 3)
+    np.testing.assert_array_equal(r["b.u"], r["a.y"])  # recorded copies, not aliases
+    np.testing.assert_array_equal(r["a.y"][:, 2], 3.0 * np.arange(6))
+    assert s["b"].seen_s == [3.0 * k for k in range(5)]
+    np.testing.assert_array_equal(r["a.u"][:, 1], np.arange(6) * 1.0)
+    np.testing.assert_array_equal(r["a.u"][:, [0, 2]], 0.0)
+
+
+def test_progress_bar_runs_to_the_end(capsys):
+    s = System()
+    s.add("clock", Clock())
+    r = s.run(1.0, 0.001, progress=True, record=["clock.y"])
+    assert r.status == "completed"
+    assert "1.00k/1.00k" in capsys.readouterr().err
+
+
+def test_to_dataframe_keeps_units():
+    pytest.importorskip("pandas", reason="pandas is in the test extra")
+    r = run_isolated(Clock(), step=0.1, stop_time=1.0)
+    df = r.to_dataframe()
+    assert df.index.name == "time [s]" and df.attrs["units"] == {"dut.y": "s"}
+    np.testing.assert_array_equal(df["dut.y"].to_numpy(), r["dut.y"])
