@@ -310,42 +310,20 @@ class System:
         return problems
 
     # ------------------------------------------------------------------ running
-    def run(
-        self,
-        stop_time: float,
-        step: float,
-        *,
-        start_time: float = 0.0,
-        record: Sequence[str] | str | None = None,
-        record_every: int = 1,
-        scheme: str = "jacobi",
-        progress: bool | None = None,
-        output: str | None = None,
-        check_finite: bool = True,
-    ) -> "Result":
+    def run(self, stop_time: float, step: float, **options: Any) -> "Result":
         """Validate, initialise and step the system; return the recorded :class:`Result`.
 
-        ``record``: port names or glob patterns ("pile.*"); default every scalar output.
-        ``scheme``: ``"jacobi"`` (outputs propagated in feedthrough order at each
+        Options (see :func:`cosim.master.run_system`): ``start_time``; ``record``, port
+        names or glob patterns ("pile.*"), default every scalar output; ``record_every``;
+        ``scheme``, ``"jacobi"`` (outputs propagated in feedthrough order at each
         communication point, then every component steps from the same t_n) or
         ``"gauss-seidel"`` (components step in turn, each seeing the outputs of those
-        before it at t_{n+1}).  ``output``: a path to save the result to, also on failure
-        or interrupt.
+        before it at t_{n+1}); ``progress``; ``output``, a path the result is saved to,
+        also on failure or interrupt; ``check_finite``.
         """
         from .master import run_system
 
-        return run_system(
-            self,
-            stop_time=stop_time,
-            step=step,
-            start_time=start_time,
-            record=record,
-            record_every=record_every,
-            scheme=scheme,
-            progress=progress,
-            output=output,
-            check_finite=check_finite,
-        )
+        return run_system(self, stop_time=stop_time, step=step, **options)
 
     # ------------------------------------------------------------------ description
     def describe(self) -> str:
