@@ -1,0 +1,268 @@
+"""The pile + soil component: a thin port wrapper around :class:`~components.pile_model.PileModel`.
+
+Physics, discretisation, time integration and energy bookkeeping are documented in
+:mod:`components.pile_model` (thesis 3.1, 3.3, 3.4, Appendix B); soil functions in
+:mod:`components.soil`.  This module adds no arithmetic: it maps parameters onto the frozen
+spec records, inputs onto :meth:`PileModel.step` and model state onto outputs, so a
+scenario that assembles hammer and pile as one component from the same blocks reproduces
+a co-simulated run exactly.
+
+Conventions (GUIDE.md): z down from the follower top, axial displacement ``w`` down,
+compression positive (a compressive ``F_head`` pushes down and is positive); lateral
+displacements ``u`` along x and y.
+
+Defaults (documented choices)
+    * pile 36 in x 1 in, 55 m; follower 8 m of 36 in x 2 in above the pile head (the 2.5 m
+      inserted into the pile is left out, as in the thesis below eq. 3.11);
+    * soil G = 5.769 MPa, rho_s = 1800 kg/m3, V_s = 56.6 m/s, nu_s = 0.30, linearised at
+      50 Hz; tip: Lysmer disk of the steel annulus' equivalent radius ``sqrt(r_o^2 - r_i^2)``
+      (unplugged; ``tip_plugged`` uses the full outer radius);
+    * water 136 m deep, rho_w = 1025 kg/m3, C_a = 1 plus the internal water (factor 1)
+      as added mass on the part above the mudline, buoyancy as reduced weight;
+    * hammer casing lateral inertia zero until a scenario sets it from the hammer.
+
+Initialisation: :meth:`Pile.initialise` solves the static equilibrium ``K w = f`` under the
+current inputs (gravity, ``F_head``, ``Q_head``, ``q_sleeve``; soil springs and tip hold the
+pile) so nothing moves until the blow arrives.  Without soil support (``soil_G = 0``) the
+static problem is singular and the pile starts undeformed at rest instead.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from cosim.component import Component, component
+from cosim.errors import ParameterError
+from cosim.ports import finite, in_range, input_port, non_negative, output_port, parameter, positive
+
+from .pile_model import INCH, HammerInertia, PileGeometry, PileModel, PileSpec, TubeSection, WaterSpec
+from .soil import SoilProfile
+
+__all__ = ["Pile"]
+
+
+def _penetration_ok(instance: Any, attribute: Any, value: float) -> None:
+    positive(instance, attribute, value)
+    length = getattr(instance, "pile_length", math.inf)
+    if not value < length:
+        owner = getattr(instance, "instance_name", None) or type(instance).__name__
+        raise ParameterError(
+            f"{owner}: parameter 'penetration' = {value!r} m is invalid; expected 0 < penetration < "
+            f"pile_length = {length!r} m"
+        )
+
+
+def _n_sleeve(self: Any) -> int:
+    try:
+        return len(_sleeve_idx(self))
+    except Exception:  # invalid parameters: setup reports them properly
+        return 1
+
+
+def _sleeve_idx(self: Any) -> np.ndarray:
+    dz = float(self.dz)
+    n = round((self.follower_length + self.pile_length) / dz)
+    z = np.arange(n + 1) * dz
+    top = self.follower_length + self.pile_length - self.penetration - self.sleeve_top_above_mudline
+    tol = 1e-9 * dz
+    return np.nonzero((z >= top - tol) & (z <= top + self.sleeve_height + tol))[0]
+
+
+def _n_nodes(self: Any) -> int:
+    try:
+        return round((self.follower_length + self.pile_length) / float(self.dz)) + 1
+    except Exception:
+        return 1
+
+
+@component
+class Pile(Component):
+    """Follower + pile in soil and water: Rayleigh-Love rod axially, Rayleigh beam laterally."""
+
+    description = "Follower + pile + soil (Rayleigh-Love rod, Rayleigh beams in x and y, Novak soil; FDM)"
+
+    # ---------------------------------------------------------------- geometry
+    pile_length: float = parameter(55.0, unit="m", description="pile length", validator=positive)
+    pile_diameter: float = parameter(36 * INCH, unit="m", description="pile outer diameter", validator=positive)
+    pile_wall: float = parameter(1 * INCH, unit="m", description="pile wall thickness", validator=positive)
+    follower_length: float = parameter(8.0, unit="m", description="follower length above the pile head (0: no follower)", validator=non_negative)
+    follower_diameter: float = parameter(36 * INCH, unit="m", description="follower outer diameter", validator=positive)
+    follower_wall: float = parameter(2 * INCH, unit="m", description="follower wall thickness", validator=positive)
+    penetration: float = parameter(40.0, unit="m", description="pile penetration below the mudline, 0 < p < pile_length", validator=_penetration_ok)
+    dz: float = parameter(0.5, unit="m", description="grid step; must divide pile and follower lengths", validator=positive)
+    # ---------------------------------------------------------------- steel
+    E: float = parameter(2.1e11, unit="Pa", description="steel Young's modulus", validator=positive)
+    rho: float = parameter(7800.0, unit="kg/m3", description="steel density", validator=positive)
+    nu: float = parameter(0.29, unit="1", description="steel Poisson ratio (Rayleigh-Love inertia)", validator=in_range(0.0, 0.5, high_open=True))
+    g: float = parameter(9.81, unit="m/s2", description="gravitational acceleration", validator=non_negative)
+    rotary_inertia: bool = parameter(True, description="Rayleigh-Love / Rayleigh rotary inertia terms on")
+    # ---------------------------------------------------------------- soil
+    soil_G: float = parameter(5.769e6, unit="Pa", description="soil shear modulus (0: no soil); must equal rho_s V_s^2 within 1 %", validator=non_negative)
+    soil_rho: float = parameter(1800.0, unit="kg/m3", description="soil density", validator=positive)
+    soil_nu: float = parameter(0.30, unit="1", description="soil Poisson ratio", validator=in_range(0.0, 0.5, high_open=True))
+    soil_Vs: float = parameter(56.6, unit="m/s", description="soil shear-wave velocity", validator=positive)
+    soil_frequency: float = parameter(50.0, unit="Hz", description="frequency at which the Novak impedances are linearised", validator=positive)
+    shaft_damping: bool = parameter(True, description="soil dashpots (shaft and tip) on")
+    tip: bool = parameter(True, description="tip disk spring and dashpot on")
+    tip_plugged: bool = parameter(False, description="tip disk radius: outer radius (plugged) instead of the annulus' equivalent radius")
+    # ---------------------------------------------------------------- water
+    water_depth: float = parameter(136.0, unit="m", description="water depth above the mudline", validator=non_negative)
+    rho_water: float = parameter(1025.0, unit="kg/m3", description="water density", validator=non_negative)
+    C_a: float = parameter(1.0, unit="1", description="added-mass coefficient of the outer water (C_M - 1)", validator=non_negative)
+    internal_water: float = parameter(1.0, unit="1", description="fraction of the internal water moving laterally with the pile", validator=non_negative)
+    buoyancy: bool = parameter(True, description="buoyant (reduced) weight in water")
+    # ---------------------------------------------------------------- load case
+    inclination: float = parameter(0.0, unit="deg", description="initial inclination of the pile axis from vertical", validator=in_range(0.0, 90.0, high_open=True))
+    azimuth: float = parameter(0.0, unit="deg", description="direction of the inclination, from x towards y", validator=finite)
+    static_init: bool = parameter(True, description="start in static equilibrium under the inputs' initial values")
+    # ---------------------------------------------------------------- hammer casing (lateral)
+    hammer_mass: float = parameter(0.0, unit="kg", description="hammer casing mass riding on the follower top (lateral)", validator=non_negative)
+    hammer_inertia: float = parameter(0.0, unit="kg.m2", description="casing rotary inertia about its centre of gravity", validator=non_negative)
+    hammer_cog_height: float = parameter(0.0, unit="m", description="casing centre of gravity above the follower top", validator=non_negative)
+    # ---------------------------------------------------------------- sleeve and gauges
+    sleeve_height: float = parameter(1.5, unit="m", description="pile sleeve height", validator=positive)
+    sleeve_top_above_mudline: float = parameter(3.0, unit="m", description="height of the sleeve top above the mudline", validator=finite)
+    gauge_depths: np.ndarray = parameter(np.array([1.0, 10.0, 20.0]), unit="m", description="depths below the pile head of the normal-force gauges", shape=(3,), validator=non_negative)
+
+    # ---------------------------------------------------------------- inputs
+    F_head: float = input_port(0.0, unit="N", description="axial force on the follower top, compression (down) positive")
+    Q_head_x: float = input_port(0.0, unit="N", description="lateral force on the follower top along x")
+    Q_head_y: float = input_port(0.0, unit="N", description="lateral force on the follower top along y")
+    q_sleeve_x: np.ndarray = input_port(0.0, unit="N", description="sleeve forces on the sleeve nodes along x", shape=lambda self: (_n_sleeve(self),))
+    q_sleeve_y: np.ndarray = input_port(0.0, unit="N", description="sleeve forces on the sleeve nodes along y", shape=lambda self: (_n_sleeve(self),))
+
+    # ---------------------------------------------------------------- outputs
+    w_head: float = output_port(0.0, unit="m", description="axial displacement of the follower top (down positive)")
+    v_head: float = output_port(0.0, unit="m/s", description="axial velocity of the follower top (down positive)")
+    u_head_x: float = output_port(0.0, unit="m", description="lateral displacement of the follower top along x")
+    u_head_y: float = output_port(0.0, unit="m", description="lateral displacement of the follower top along y")
+    u_sleeve_x: np.ndarray = output_port(0.0, unit="m", description="x displacement of the sleeve nodes", shape=lambda self: (_n_sleeve(self),))
+    u_sleeve_y: np.ndarray = output_port(0.0, unit="m", description="y displacement of the sleeve nodes", shape=lambda self: (_n_sleeve(self),))
+    du_sleeve_x: np.ndarray = output_port(0.0, unit="m/s", description="x velocity of the sleeve nodes", shape=lambda self: (_n_sleeve(self),))
+    du_sleeve_y: np.ndarray = output_port(0.0, unit="m/s", description="y velocity of the sleeve nodes", shape=lambda self: (_n_sleeve(self),))
+    z_sleeve: np.ndarray = output_port(0.0, unit="m", description="z of the sleeve nodes below the follower top (constant)", shape=lambda self: (_n_sleeve(self),))
+    z_mudline: float = output_port(0.0, unit="m", description="z of the mudline below the follower top (constant)")
+    N_head: float = output_port(0.0, unit="N", description="normal force at the pile head (first pile element), compression positive")
+    N_gauge: np.ndarray = output_port(0.0, unit="N", description="normal force at gauge_depths below the pile head, compression positive", shape=(3,))
+    E_kin_axial: float = output_port(0.0, unit="J", description="axial kinetic energy (at t_n - h/2)")
+    E_strain_axial: float = output_port(0.0, unit="J", description="axial strain energy incl. soil and tip springs (1/2 w_{n-1} K w_n)")
+    W_damp_axial: float = output_port(0.0, unit="J", description="work dissipated by the axial soil dashpots")
+    W_ext_axial: float = output_port(0.0, unit="J", description="work of F_head and gravity on the axial motion")
+    W_F_head: float = output_port(0.0, unit="J", description="work of F_head")
+    E_kin_lateral: float = output_port(0.0, unit="J", description="lateral kinetic energy, x and y (at t_n - h/2)")
+    E_strain_lateral: float = output_port(0.0, unit="J", description="lateral strain energy incl. soil springs, x and y")
+    W_damp_lateral: float = output_port(0.0, unit="J", description="work dissipated by the lateral soil dashpots")
+    W_ext_lateral: float = output_port(0.0, unit="J", description="work of Q_head, q_sleeve and lateral gravity")
+    W_Q_head: float = output_port(0.0, unit="J", description="work of Q_head_x and Q_head_y")
+    W_sleeve: float = output_port(0.0, unit="J", description="work of the sleeve forces q_sleeve_x, q_sleeve_y on the pile")
+    w_field: np.ndarray = output_port(0.0, unit="m", description="axial displacement of all nodes", shape=lambda self: (_n_nodes(self),))
+    u_field_x: np.ndarray = output_port(0.0, unit="m", description="x displacement of all nodes", shape=lambda self: (_n_nodes(self),))
+    u_field_y: np.ndarray = output_port(0.0, unit="m", description="y displacement of all nodes", shape=lambda self: (_n_nodes(self),))
+    z_nodes: np.ndarray = output_port(0.0, unit="m", description="z of all nodes below the follower top (constant)", shape=lambda self: (_n_nodes(self),))
+
+    # ---------------------------------------------------------------- spec
+    def spec(self) -> PileSpec:
+        """The frozen records for the current parameters; ParameterError names the problem."""
+        label = self._label()
+        if not self.penetration < self.pile_length:
+            raise ParameterError(
+                f"{label}: parameter 'penetration' = {self.penetration!r} m is invalid; expected "
+                f"0 < penetration < pile_length = {self.pile_length!r} m"
+            )
+        if self.soil_G > 0:
+            g_vs = self.soil_rho * self.soil_Vs**2
+            if abs(g_vs - self.soil_G) > 0.01 * self.soil_G:
+                raise ParameterError(
+                    f"{label}: parameters 'soil_G' = {self.soil_G!r} Pa and 'soil_Vs' = {self.soil_Vs!r} m/s are "
+                    f"inconsistent: soil_rho * soil_Vs^2 = {g_vs:.6g} Pa differs by more than 1 %; use "
+                    f"soil_G = {g_vs:.6g} Pa or soil_Vs = {math.sqrt(self.soil_G / self.soil_rho):.6g} m/s"
+                )
+        try:
+            return PileSpec(
+                geometry=PileGeometry(
+                    pile_length=self.pile_length,
+                    pile=TubeSection(self.pile_diameter, self.pile_wall),
+                    follower_length=self.follower_length,
+                    follower=TubeSection(self.follower_diameter, self.follower_wall),
+                    penetration=self.penetration,
+                    dz=self.dz,
+                ),
+                soil=SoilProfile(G=self.soil_G, rho=self.soil_rho, nu=self.soil_nu, V_s=self.soil_Vs, frequency=self.soil_frequency),
+                water=WaterSpec(depth=self.water_depth, rho=self.rho_water, C_a=self.C_a, internal_factor=self.internal_water, buoyancy=bool(self.buoyancy)),
+                hammer=HammerInertia(mass=self.hammer_mass, inertia=self.hammer_inertia, cog_height=self.hammer_cog_height),
+                E=self.E, rho=self.rho, nu=self.nu, g=self.g,
+                inclination_deg=self.inclination, azimuth_deg=self.azimuth,
+                rotary_inertia=bool(self.rotary_inertia), shaft_damping=bool(self.shaft_damping),
+                tip=bool(self.tip), tip_plugged=bool(self.tip_plugged),
+                sleeve_height=self.sleeve_height, sleeve_top_above_mudline=self.sleeve_top_above_mudline,
+                gauge_depths=tuple(np.ravel(self.gauge_depths)),
+            )
+        except ValueError as exc:
+            raise ParameterError(f"{label}: {exc}") from exc
+
+    # ---------------------------------------------------------------- contract
+    def setup(self, start_time: float = 0.0) -> None:
+        super().setup(start_time)
+        self.model = PileModel(self.spec())
+        m = self.model
+        self._sn = m.sleeve_nodes
+        self._gauges = m.gauge_elements()
+        self._head_el = min(m.i_pile_head, m.n_nodes - 2)
+        self.z_sleeve[...] = m.z[self._sn]
+        self.z_nodes[...] = m.z
+        self.z_mudline = self.model.spec.geometry.z_mudline
+        self._publish()
+
+    def initialise(self) -> None:
+        if self.static_init:
+            self.model.static_equilibrium(self.F_head, self.Q_head_x, self.Q_head_y, self.q_sleeve_x, self.q_sleeve_y)
+        self._publish()
+
+    def max_step(self) -> float:
+        return self.model.max_step()
+
+    def do_step(self, t: float, h: float) -> None:
+        self.model.step(h, self.F_head, self.Q_head_x, self.Q_head_y, self.q_sleeve_x, self.q_sleeve_y)
+        self._publish()
+
+    def _publish(self) -> None:
+        m = self.model
+        sn = self._sn
+        w, u = m.w, m.u
+        v_half, v_prev = m.v_half, m.v_half_prev
+        self.w_head = float(w[0])
+        self.v_head = float(1.5 * v_half[0] - 0.5 * v_prev[0])
+        self.u_head_x = float(u[0, 0])
+        self.u_head_y = float(u[0, 1])
+        us = u[sn]
+        dus = 1.5 * m.du_half[sn] - 0.5 * m.du_half_prev[sn]
+        self.u_sleeve_x = us[:, 0].copy()
+        self.u_sleeve_y = us[:, 1].copy()
+        self.du_sleeve_x = dus[:, 0].copy()
+        self.du_sleeve_y = dus[:, 1].copy()
+        self.N_head = float(m.normal_force(self._head_el))
+        self.N_gauge = m.normal_force(self._gauges)
+        self.E_kin_axial = m.E_kin_ax
+        self.E_strain_axial = m.E_strain_ax
+        self.W_damp_axial = m.W_damp_ax
+        self.W_ext_axial = m.W_ext_ax
+        self.W_F_head = m.W_F_head
+        self.E_kin_lateral = m.E_kin_lat
+        self.E_strain_lateral = m.E_strain_lat
+        self.W_damp_lateral = m.W_damp_lat
+        self.W_ext_lateral = m.W_ext_lat
+        self.W_Q_head = m.W_Q_head
+        self.W_sleeve = m.W_sleeve
+        self.w_field = w.copy()
+        self.u_field_x = u[:, 0].copy()
+        self.u_field_y = u[:, 1].copy()
+
+    def get_state(self) -> Any:
+        return self.model.state()
+
+    def set_state(self, state: Any) -> None:
+        self.model.set_state(state)
+        self._publish()
