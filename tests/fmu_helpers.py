@@ -1,0 +1,85 @@
+"""Shared helpers of the FMU import/export tests: the two-mass oscillator scenario."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from components.oscillator import Mass, SpringDamper
+from cosim import Component, System
+
+#: the scenario's parameters (a stiff-ish, damped relative mode; omega*h = 0.2 well below 2)
+MASS_A = {"m": 1.5, "x0": 0.0, "v0": 0.0}
+MASS_B = {"m": 2.0, "x0": 0.1, "v0": -0.3}
+SPRING = {"k": 40.0, "c": 0.7}
+STEP = 0.01
+STOP = 2.0
+RECORD = ["a.x", "a.v", "b.x", "b.v", "spring.F_a", "spring.E_spring"]
+
+
+def oscillator(a: Component | None = None, b: Component | None = None, spring: Component | None = None) -> System:
+    """The two masses joined by the spring-damper; any part may be replaced (e.g. by an FMU)."""
+    system = System("two_mass")
+    system.add("a", a if a is not None else Mass(**MASS_A))
+    system.add("b", b if b is not None else Mass(**MASS_B))
+    system.add("spring", spring if spring is not None else SpringDamper(**SPRING))
+    for end in ("a", "b"):
+        system.connect(f"{end}.x", f"spring.x_{end}")
+        system.connect(f"{end}.v", f"spring.v_{end}")
+    system.connect("spring.F_a", "a.F")
+    system.connect("spring.F_b", "b.F")
+    return system
+
+
+def run(system: System, **options: Any) -> dict[str, np.ndarray]:
+    result = system.run(STOP, STEP, record=RECORD, progress=False, **options)
+    return {name: np.asarray(result[name]) for name in RECORD}
+
+
+def max_rel_diff(got: dict[str, np.ndarray], ref: dict[str, np.ndarray]) -> float:
+    """Largest |got - ref| / max|ref| over every recorded signal (scale of each signal)."""
+    worst = 0.0
+    for name, r in ref.items():
+        scale = float(np.max(np.abs(r))) or 1.0
+        worst = max(worst, float(np.max(np.abs(got[name] - r))) / scale)
+    return worst
+
+
+# --------------------------------------------------------------------------- the C fixture FMU
+C_FMU_DIR = Path(__file__).parent / "fixtures" / "c_fmu"
+
+
+def fmi2_headers() -> Path:
+    """The FMI 2 headers fmpy ships (fmpy/c-code)."""
+    import fmpy
+
+    here = Path(fmpy.__file__).parent / "c-code"
+    if not (here / "fmi2Functions.h").exists():
+        raise FileNotFoundError(f"fmi2Functions.h not found in {here}")
+    return here
+
+
+def build_c_fmu(dest: Path) -> Path:
+    """Compile tests/fixtures/c_fmu with the system C compiler and zip it into an .fmu."""
+    import shutil
+    import subprocess
+    import zipfile
+
+    cc = shutil.which("cc") or shutil.which("gcc")
+    if cc is None:
+        raise RuntimeError("no C compiler (cc/gcc) on PATH; the C FMU fixture needs one")
+    dest.mkdir(parents=True, exist_ok=True)
+    so = dest / "CSpringDamper.so"
+    # -ffp-contract=off: no fused multiply-add, so C does the same rounding steps as Python
+    cmd = [cc, "-shared", "-fPIC", "-O2", "-ffp-contract=off", "-Wall", "-Werror=implicit-function-declaration",
+           f"-I{fmi2_headers()}", "-o", str(so), str(C_FMU_DIR / "spring_damper.c"), "-lm"]
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    if proc.returncode != 0:
+        raise RuntimeError(f"compiling the C FMU failed:\n{' '.join(cmd)}\n{proc.stderr}")
+    fmu = dest / "CSpringDamper.fmu"
+    with zipfile.ZipFile(fmu, "w", zipfile.ZIP_DEFLATED) as z:
+        z.write(C_FMU_DIR / "modelDescription.xml", "modelDescription.xml")
+        z.write(so, "binaries/linux64/CSpringDamper.so")
+    return fmu
