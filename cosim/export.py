@@ -88,15 +88,21 @@ def export_fmu(
         base = {}
     else:
         raise TypeError(f"export_fmu: {component_or_class!r} is neither a Component nor a Component subclass")
-    params = {**base, **(parameters or {})}
     try:
-        instance = cls(**params)
+        probe = component_or_class if isinstance(component_or_class, Component) else cls()
     except TypeError as exc:
-        raise ParameterError(f"export_fmu: cannot construct {cls.__name__} with parameters {sorted(params)}: {exc}") from exc
+        raise ParameterError(f"export_fmu: {cls.__name__}() needs arguments ({exc}); pass an instance instead") from exc
+    known = [n for n, p in probe.ports.items() if p.causality is Causality.PARAMETER]
+    for name in parameters or {}:
+        if name not in known:
+            import difflib
+
+            close = difflib.get_close_matches(name, known, n=3, cutoff=0.5)
+            hint = f"; did you mean {' or '.join(map(repr, close))}?" if close else f"; its parameters are {', '.join(known)}"
+            raise ParameterError(f"export_fmu: {cls.__name__} has no parameter {name!r}{hint}")
+    params = {**base, **(parameters or {})}
+    instance = cls(**params)  # validates the values (ValueError naming component and parameter)
     ports = instance.ports
-    unknown = set(parameters or {}) - {n for n, p in ports.items() if p.causality is Causality.PARAMETER}
-    if unknown:
-        raise ParameterError(f"export_fmu: {cls.__name__} has no parameter(s) {sorted(unknown)}")
     spec = _spec(cls, ports, instance)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -155,6 +161,8 @@ def _spec(cls: type, ports: dict[str, Port], instance: Component) -> dict[str, A
                 "description": p.description,
                 "start": start,
                 "depends_on": None if p.depends_on is None else list(p.depends_on),
+                "min": p.min,
+                "max": p.max,
             }
         )
     return {
@@ -246,6 +254,14 @@ def _flat(p: dict[str, Any]) -> list[str]:
     return [f"{p['name']}[{','.join(map(str, idx))}]" for idx in np.ndindex(*p["shape"])]
 
 
+def _set_real_attrs(el: ET.Element, p: dict[str, Any]) -> None:
+    if p["unit"]:
+        el.set("unit", p["unit"])
+    for key in ("min", "max"):
+        if p[key] is not None:
+            el.set(key, repr(float(p[key])))
+
+
 def _postprocess(built: Path, dest: Path, spec: dict[str, Any], fmi_version: int, cls: type) -> None:
     with zipfile.ZipFile(built) as zin:
         entries = {i.filename: zin.read(i.filename) for i in zin.infolist()}
@@ -273,8 +289,8 @@ def _postprocess(built: Path, dest: Path, spec: dict[str, Any], fmi_version: int
         for sv in svs:
             p = owner[sv.get("name")]
             typ = sv.find("Real")
-            if typ is not None and p["unit"]:
-                typ.set("unit", p["unit"])
+            if typ is not None:
+                _set_real_attrs(typ, p)
         ms = root.find("ModelStructure")
         assert ms is not None
         for child in list(ms):
@@ -303,8 +319,8 @@ def _postprocess(built: Path, dest: Path, spec: dict[str, Any], fmi_version: int
         for el in mv:
             vr_of[el.get("name")] = el.get("valueReference")
             p = ports.get(el.get("name"))
-            if p is not None and p["unit"] and el.tag == "Float64":
-                el.set("unit", p["unit"])
+            if p is not None and el.tag == "Float64":
+                _set_real_attrs(el, p)
         ms = root.find("ModelStructure")
         assert ms is not None
         for out in ms.findall("Output"):

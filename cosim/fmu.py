@@ -183,7 +183,8 @@ class FMUComponent(Component):
     instantiation, before initialisation.  ``group_arrays`` regroups FMI 2 scalars
     ``x[0]..x[n-1]`` into one array port ``x``.  ``log_level`` is the lowest Python logging
     level at which the FMU's messages are forwarded to the ``cosim.fmu`` logger (all are
-    kept in :attr:`log`); at ``DEBUG`` the FMU is instantiated with debug logging on.
+    kept in :attr:`log`).  The FMU is always instantiated with ``loggingOn``: some FMUs
+    (pythonfmu's) drop even their Fatal messages otherwise.
     """
 
     def __init__(
@@ -231,6 +232,7 @@ class FMUComponent(Component):
         self._states: list[FMUState] = []
         self._env_key = 0
         self._initialised = False
+        self._failed = False
         self._input_cache: dict[str, np.ndarray] = {}
         for name, value in (parameters or {}).items():
             self._set_parameter(name, value)
@@ -410,6 +412,9 @@ class FMUComponent(Component):
 
     def _fail(self, function: str, status: int | None, detail: str = "") -> ComponentError:
         label = _STATUS[status] if status is not None and 0 <= status < len(_STATUS) else "exception"
+        if status is not None and status >= 3:
+            # after Error/Fatal only fmi*FreeInstance is allowed (FMI 2, 4.2.4; FMI 3, 3.2)
+            self._failed = True
         msg = f"FMU {self.path.name}: {function} failed with status {label}"
         if detail:
             msg += f": {detail}"
@@ -459,7 +464,6 @@ class FMUComponent(Component):
         name = self.instance_name or md.modelName
         ident = md.coSimulation.modelIdentifier
         token = md.guid if self.fmi_major == 2 else md.instantiationToken
-        debug = self.log_level <= logging.DEBUG
         if self.fmi_major == 2:
             from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions
             from fmpy import calloc, free
@@ -480,7 +484,10 @@ class FMUComponent(Component):
                 pass
             self._callbacks = cb
             self._slave = slave
-            self._call("fmi2Instantiate", slave.instantiate, False, cb, debug)
+            # loggingOn must be true: some FMUs (pythonfmu's) drop even their Fatal messages
+            # otherwise (and send them without a category, so categories cannot be narrowed);
+            # _on_log filters by level instead
+            self._call("fmi2Instantiate", slave.instantiate, False, cb, True)
             self._handle = slave.component
             self._call("fmi2SetupExperiment", slave.setupExperiment, None, float(start_time))
             self._apply_overrides()
@@ -495,11 +502,12 @@ class FMUComponent(Component):
                 self._on_log(status, category.decode("utf-8", "replace") if category else "",
                              message.decode("utf-8", "replace") if message else "")
 
-            self._call("fmi3InstantiateCoSimulation", slave.instantiate, False, debug, on_log)
+            self._call("fmi3InstantiateCoSimulation", slave.instantiate, False, True, on_log)
             self._handle = slave.component
             self._apply_overrides()
             self._call("fmi3EnterInitializationMode", slave.enterInitializationMode, None, float(start_time))
         self._initialised = False
+        self._failed = False
 
     def _apply_overrides(self) -> None:
         if self._overrides:
@@ -536,7 +544,8 @@ class FMUComponent(Component):
         if self._slave is None:
             return
         try:
-            self._call(f"fmi{self.fmi_major}Terminate", self._slave.terminate)
+            if not self._failed:
+                self._call(f"fmi{self.fmi_major}Terminate", self._slave.terminate)
         finally:
             self._free()
 

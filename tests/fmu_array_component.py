@@ -1,0 +1,33 @@
+"""A small native component with array ports, exported by the FMU tests (imports only the core)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from cosim.component import Component, component
+from cosim.ports import input_port, output_port, parameter, positive
+
+
+@component
+class WeightedIntegrator(Component):
+    """y = g * w * u (direct feedthrough), s' = w * u integrated explicitly (state)."""
+
+    description = "Element-wise weighted gain and integrator on 3-vectors"
+
+    g: float = parameter(2.0, unit="1", description="gain", validator=positive)
+    w: np.ndarray = parameter(np.array([1.0, 0.5, -0.25]), shape=(3,), unit="1", description="weights")
+    u: np.ndarray = input_port(0.0, shape=(3,), unit="N", description="input vector")
+    y: np.ndarray = output_port(0.0, shape=(3,), unit="N", description="weighted gain", depends_on=("u",))
+    s: np.ndarray = output_port(0.0, shape=(3,), unit="N.s", description="integral of w*u")
+    total: float = output_port(0.0, unit="N", description="sum of y", depends_on=("u",))
+
+    def setup(self, start_time: float = 0.0) -> None:
+        super().setup(start_time)
+        self.w = np.asarray(self.w, dtype=float)
+
+    def evaluate(self) -> None:
+        self.y[...] = self.g * self.w * self.u
+        self.total = float(np.sum(self.y))
+
+    def do_step(self, t: float, h: float) -> None:
+        self.s[...] = self.s + h * (self.w * self.u)
