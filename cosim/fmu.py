@@ -233,6 +233,9 @@ class FMUComponent(Component):
         self._env_key = 0
         self._initialised = False
         self._failed = False
+        self._step_gen = 0
+        self._cache_gen = -1
+        self._state_cache: dict[str, Any] = {}
         self._input_cache: dict[str, np.ndarray] = {}
         for name, value in (parameters or {}).items():
             self._set_parameter(name, value)
@@ -517,9 +520,11 @@ class FMUComponent(Component):
     def initialise(self) -> None:
         self._require_instance("initialise")
         self._call(f"fmi{self.fmi_major}ExitInitializationMode", self._slave.exitInitializationMode)
+        self._step_gen += 1
         self._initialised = True
 
     def do_step(self, t: float, h: float) -> None:
+        self._step_gen += 1
         if self.fmi_major == 2:
             status = self._raw("DoStep")(self._handle, t, h, 1)
             if status:
@@ -590,6 +595,7 @@ class FMUComponent(Component):
         if not isinstance(state, FMUState) or state not in self._states:
             raise ValueError(f"{self._who()}: set_state needs a state returned by this instance's get_state()")
         fn = self._slave.setFMUstate if self.fmi_major == 2 else self._slave.setFMUState
+        self._step_gen += 1
         self._call(f"fmi{self.fmi_major}SetFMUstate", fn, state.handle)
 
     # ------------------------------------------------------------------ value access
@@ -633,6 +639,46 @@ class FMUComponent(Component):
         return list(plan.values())
 
     def make_getter(self, names: Sequence[str]) -> Callable[[], list[Any]]:
+        """Batched getter; state outputs are served from a per-step cache once initialised.
+
+        An output whose ModelStructure dependencies are empty depends on no input, so in
+        step mode its value can only change in doStep, setFMUstate or when a parameter is
+        set; every getter of such outputs shares one cache keyed by a counter those calls
+        advance.  The master reads state outputs twice per step (propagation, recording)
+        and this saves the second FMI call.
+        """
+        raw = self._make_raw_getter(names)
+        names = list(names)
+        ports = self._ports
+        if not names or not all(
+            ports[n].causality is Causality.OUTPUT and ports[n].depends_on == () for n in names
+        ):
+            return raw
+        arrays = [n for n in names if ports[n].shape]
+
+        def get_state_outputs() -> list[Any]:
+            if self._initialised and self._cache_gen == self._step_gen:
+                cache = self._state_cache
+                try:
+                    vals = [cache[n] for n in names]
+                except KeyError:
+                    pass
+                else:
+                    if arrays:
+                        vals = [v.copy() if isinstance(v, np.ndarray) else v for v in vals]
+                    return vals
+            vals = raw()
+            if self._initialised:
+                if self._cache_gen != self._step_gen:
+                    self._state_cache = {}
+                    self._cache_gen = self._step_gen
+                self._state_cache.update(zip(names, [v.copy() if isinstance(v, np.ndarray) else v for v in vals]
+                                             if arrays else vals))
+            return vals
+
+        return get_state_outputs
+
+    def _make_raw_getter(self, names: Sequence[str]) -> Callable[[], list[Any]]:
         self._require_instance("make_getter")
         names = list(names)
         plan = self._plan(names)
@@ -688,6 +734,18 @@ class FMUComponent(Component):
         return get_all
 
     def make_setter(self, names: Sequence[str]) -> Callable[[Sequence[Any]], None]:
+        """Batched setter: one fmi*Set<Type> call per FMI type."""
+        put = self._make_raw_setter(names)
+        if any(self._port(n).causality is not Causality.INPUT for n in names):
+            # a parameter may change any output, also a state one: drop the state cache
+            def put_and_invalidate(values: Sequence[Any]) -> None:
+                self._step_gen += 1
+                put(values)
+
+            return put_and_invalidate
+        return put
+
+    def _make_raw_setter(self, names: Sequence[str]) -> Callable[[Sequence[Any]], None]:
         self._require_instance("make_setter")
         names = list(names)
         for name in names:

@@ -274,3 +274,17 @@ def test_export_rejects_bad_arguments(tmp_path: Path) -> None:
         export_fmu(object, tmp_path / "m.fmu", 2)  # type: ignore[arg-type]
     with pytest.raises(ValueError, match=r"parameter 'm' = -2.0 kg is invalid"):
         export_fmu(Mass, tmp_path / "m.fmu", 2, {"m": -2.0})
+
+
+def test_hosting_benchmark_runs_same_trajectory_both_ways() -> None:
+    # not a timing test: the benchmark's two arms must compute the identical trajectory
+    import importlib.util
+
+    path = Path(__file__).resolve().parent.parent / "benchmarks" / "fmu_hosting.py"
+    spec = importlib.util.spec_from_file_location("fmu_hosting_bench", path)
+    assert spec is not None and spec.loader is not None
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    out = bench.fmu_hosting(n_steps=300)
+    assert out["same_trajectory"] is True and out["n_steps"] == 300
+    assert set(out) >= {"raw_us_per_step", "master_us_per_step", "ratio"}
