@@ -29,17 +29,20 @@ The FMU's resources hold the slave script, pythonfmu's Python runtime, the cosim
 ``components`` package (``.py`` and data files); a component class defined elsewhere has
 its module file bundled too.  The project itself need not be installed in the host.
 
-The host must provide a CPython 3.11 (the version pythonfmu's binary was built against
-here) with numpy, scipy and attrs importable:
+The host must provide a CPython (3.11 tested) with numpy, scipy and attrs importable:
 
 * Python hosts (fmpy, libcosimpy, this project): nothing else; the interpreter is the
   host's own, so the *host's* numpy/scipy/attrs are used.
-* Non-Python hosts (libcosim's ``cosim`` CLI, OMSimulator, ...): pythonfmu's binary leaves
-  the ``Py*`` symbols undefined, so libpython must be loaded first, e.g.
-  ``LD_PRELOAD=/path/to/libpython3.11.so.1.0`` (the one ``ldd $(which python3)`` shows);
-  set ``PYTHONHOME`` to that Python's prefix if it is not the default one and
-  ``PYTHONPATH`` to a site-packages holding numpy/scipy/attrs (a venv's site-packages
-  is not found by an embedded interpreter otherwise).
+* Non-Python hosts (libcosim's C library or ``cosim`` CLI, OMSimulator, ...): pythonfmu's
+  binary leaves the Python C API (``_Py_NoneStruct``, ``PyList_New`` ...) undefined, so
+  loading the FMU fails with "undefined symbol" unless libpython is loaded first.  What
+  works here (tested with a C program on libcosimc, tests/fixtures/c_host)::
+
+      LD_PRELOAD=$LIBDIR/libpython3.11.so.1.0   # sysconfig LIBDIR / INSTSONAME
+      PYTHONHOME=<sys.base_prefix of that Python>
+      PYTHONPATH=<a site-packages with numpy, scipy, attrs>   # e.g. a venv's; .pth
+                                                              # files there are not run
+
 * FMI 3 (pythonfmu3): the start time of enterInitializationMode is not passed on to the
   Python slave by pythonfmu3 0.3, so ``setup`` receives 0.0 there.
 """

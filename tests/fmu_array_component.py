@@ -16,10 +16,10 @@ class WeightedIntegrator(Component):
 
     g: float = parameter(2.0, unit="1", description="gain", validator=positive)
     w: np.ndarray = parameter(np.array([1.0, 0.5, -0.25]), shape=(3,), unit="1", description="weights")
-    u: np.ndarray = input_port(0.0, shape=(3,), unit="N", description="input vector")
-    y: np.ndarray = output_port(0.0, shape=(3,), unit="N", description="weighted gain", depends_on=("u",))
-    s: np.ndarray = output_port(0.0, shape=(3,), unit="N.s", description="integral of w*u")
-    total: float = output_port(0.0, unit="N", description="sum of y", depends_on=("u",))
+    u: np.ndarray = input_port(0.0, shape=(3,), description="input vector (any unit)")
+    y: np.ndarray = output_port(0.0, shape=(3,), description="weighted gain", depends_on=("u",))
+    s: np.ndarray = output_port(0.0, shape=(3,), unit="s", description="integral of w*u (unit of u times s)")
+    total: float = output_port(0.0, description="sum of y", depends_on=("u",))
 
     def setup(self, start_time: float = 0.0) -> None:
         super().setup(start_time)

@@ -83,3 +83,38 @@ def build_c_fmu(dest: Path) -> Path:
         z.write(C_FMU_DIR / "modelDescription.xml", "modelDescription.xml")
         z.write(so, "binaries/linux64/CSpringDamper.so")
     return fmu
+
+
+def build_libcosim_host(dest: Path) -> Path:
+    """Compile tests/fixtures/c_host/libcosim_host.c against libcosimpy's libcosimc.so."""
+    import shutil
+    import subprocess
+
+    import libcosimpy
+
+    libdir = Path(libcosimpy.__file__).parent / "libcosimc"
+    cc = shutil.which("cc") or shutil.which("gcc")
+    if cc is None:
+        raise RuntimeError("no C compiler (cc/gcc) on PATH; the libcosim host fixture needs one")
+    dest.mkdir(parents=True, exist_ok=True)
+    exe = dest / "libcosim_host"
+    src = Path(__file__).parent / "fixtures" / "c_host" / "libcosim_host.c"
+    cmd = [cc, "-O2", "-Wall", "-o", str(exe), str(src), f"-L{libdir}", "-l:libcosimc.so", f"-Wl,-rpath,{libdir}"]
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    if proc.returncode != 0:
+        raise RuntimeError(f"compiling the libcosim host failed:\n{' '.join(cmd)}\n{proc.stderr}")
+    return exe
+
+
+def python_host_env() -> dict[str, str]:
+    """What a non-Python host needs to run a pythonfmu FMU (see cosim.export's docstring)."""
+    import os
+    import sys
+    import sysconfig
+
+    env = {k: v for k, v in os.environ.items() if not k.startswith("PYTHON") and k != "LD_PRELOAD"}
+    env["LD_PRELOAD"] = str(Path(sysconfig.get_config_var("LIBDIR")) / sysconfig.get_config_var("INSTSONAME"))
+    env["PYTHONHOME"] = sys.base_prefix
+    env["PYTHONPATH"] = sysconfig.get_paths()["purelib"]  # numpy, scipy, attrs (no .pth: project not on it)
+    env["PYTHONNOUSERSITE"] = "1"
+    return env

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from fmu_array_component import WeightedIntegrator
-from fmu_helpers import MASS_B, SPRING, max_rel_diff, oscillator, run
+from fmu_helpers import MASS_B, SPRING, build_libcosim_host, max_rel_diff, oscillator, python_host_env, run
 
 from components.oscillator import Mass, SpringDamper, TwoMassOscillator
 from cosim import ComponentError, ParameterError, export_fmu
@@ -216,6 +216,41 @@ def test_libcosim_drives_an_input(fmus: dict) -> None:
     assert abs(x - (0.5 - 1.0 * t + 3.0 * t**2 / (2 * 2.0))) <= 1e-12 * abs(x)
 
 
+@pytest.fixture(scope="session")
+def libcosim_host(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    return build_libcosim_host(tmp_path_factory.mktemp("c_host"))
+
+
+def _host_cmd(host: Path, fmu: Path, names: list[str]) -> list[str]:
+    from fmpy import read_model_description
+
+    vr = {v.name: v.valueReference for v in read_model_description(str(fmu)).modelVariables}
+    return [str(host), str(fmu), str(N), str(round(H * 1e9)), *(str(vr[n]) for n in names)]
+
+
+def test_non_python_host_needs_libpython_preloaded(fmus: dict, libcosim_host: Path, tmp_path: Path) -> None:
+    import os
+
+    env = {k: v for k, v in os.environ.items() if k != "LD_PRELOAD"}
+    proc = subprocess.run(_host_cmd(libcosim_host, fmus["osc", 2], ["x_a"]), capture_output=True, text=True,
+                          env=env, cwd=tmp_path, timeout=120)
+    # pythonfmu's binary leaves the Python C API unresolved: no libpython, no FMU
+    assert proc.returncode == 2
+    assert "undefined symbol: _Py" in proc.stdout + proc.stderr or "undefined symbol: Py" in proc.stdout + proc.stderr
+
+
+def test_non_python_libcosim_host_reproduces_native(fmus: dict, native_osc: dict, libcosim_host: Path,
+                                                    tmp_path: Path) -> None:
+    names = ["x_a", "x_b", "v_a", "v_b", "E_spring"]
+    proc = subprocess.run(_host_cmd(libcosim_host, fmus["osc", 2], names), capture_output=True, text=True,
+                          env=python_host_env(), cwd=tmp_path, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    rows = np.array([[float(x) for x in line.split()] for line in proc.stdout.strip().splitlines()])
+    assert rows.shape == (N, len(names))
+    got = {n: rows[:, i] for i, n in enumerate(names)}
+    assert max_rel_diff(got, {n: native_osc[n][1:] for n in names}) <= 1e-12
+
+
 _ISOLATED = r"""
 import importlib.util, json, sys
 # cut every route to the project: the editable-install finder, path entries into the repo
@@ -288,3 +323,32 @@ def test_hosting_benchmark_runs_same_trajectory_both_ways() -> None:
     out = bench.fmu_hosting(n_steps=300)
     assert out["same_trajectory"] is True and out["n_steps"] == 300
     assert set(out) >= {"raw_us_per_step", "master_us_per_step", "ratio"}
+
+
+@pytest.mark.parametrize("version", VERSIONS)
+def test_element_connections_into_array_fmu(fmus: dict, version: int) -> None:
+    # scalar outputs drive single elements of the FMU's array input (master's element setter)
+    from cosim import System
+
+    def build(dut: object) -> System:
+        s = System("elements")
+        s.add("osc", TwoMassOscillator(**OSC))
+        s.add("dut", dut)  # type: ignore[arg-type]
+        s.connect("osc.x_a", "dut.u[0]")
+        s.connect("osc.x_b", "dut.u[1]")
+        s.connect("osc.v_b", "dut.u[2]")
+        return s
+
+    rec = ["dut.y", "dut.s", "dut.total"]
+    ref = build(WeightedIntegrator(g=1.5)).run(N * H, H, record=rec, progress=False)
+    got = build(FMUComponent(fmus["array", version])).run(N * H, H, record=rec, progress=False)
+    for name in rec:
+        assert np.max(np.abs(got[name] - ref[name])) <= 1e-12 * np.max(np.abs(ref[name]))
+
+
+def test_fmi2_scalars_without_grouping(fmus: dict) -> None:
+    ports = FMUComponent(fmus["array", 2], group_arrays=False).ports
+    assert {"u[0]", "u[1]", "u[2]", "y[0]", "y[2]", "s[1]", "total"} <= set(ports)
+    assert "u" not in ports and ports["y[1]"].shape == ()
+    # element-wise feedthrough as written: each y[i] depends on every u element
+    assert ports["y[1]"].depends_on == ("u[0]", "u[1]", "u[2]") and ports["s[0]"].depends_on == ()

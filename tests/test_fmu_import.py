@@ -138,3 +138,11 @@ def test_unknown_port_and_setting_an_output(c_fmu: Path) -> None:
     with pytest.raises(KeyError, match=r"'F_a' is an output"):
         comp.set("F_a", 1.0)
     comp.terminate()
+
+
+def test_same_fmu_component_runs_twice(c_fmu: Path, native: dict[str, np.ndarray]) -> None:
+    # terminate frees the instance; a second run instantiates afresh from the start values
+    system = oscillator(spring=FMUComponent(c_fmu, SPRING))
+    first = run(system)
+    second = run(system)
+    assert max_rel_diff(first, native) <= 1e-12 and max_rel_diff(second, native) <= 1e-12
