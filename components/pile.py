@@ -208,10 +208,12 @@ class Pile(Component):
         super().setup(start_time)
         self.model = PileModel(self.spec())
         m = self.model
-        self._sn = m.sleeve_nodes
+        sn = m.sleeve_nodes
+        # the sleeve nodes are consecutive: a slice is cheaper than fancy indexing
+        self._sn = slice(int(sn[0]), int(sn[-1]) + 1)
         self._gauges = m.gauge_elements()
         self._head_el = min(m.i_pile_head, m.n_nodes - 2)
-        self.z_sleeve[...] = m.z[self._sn]
+        self.z_sleeve[...] = m.z[sn]
         self.z_nodes[...] = m.z
         self.z_mudline = self.model.spec.geometry.z_mudline
         self._publish()
@@ -229,6 +231,8 @@ class Pile(Component):
         self._publish()
 
     def _publish(self) -> None:
+        # The model rebinds (never mutates) its state arrays each step, so views are safe
+        # here; getters copy arrays anyway.
         m = self.model
         sn = self._sn
         w, u = m.w, m.u
@@ -239,11 +243,12 @@ class Pile(Component):
         self.u_head_y = float(u[0, 1])
         us = u[sn]
         dus = 1.5 * m.du_half[sn] - 0.5 * m.du_half_prev[sn]
-        self.u_sleeve_x = us[:, 0].copy()
-        self.u_sleeve_y = us[:, 1].copy()
-        self.du_sleeve_x = dus[:, 0].copy()
-        self.du_sleeve_y = dus[:, 1].copy()
-        self.N_head = float(m.normal_force(self._head_el))
+        self.u_sleeve_x = us[:, 0]
+        self.u_sleeve_y = us[:, 1]
+        self.du_sleeve_x = dus[:, 0]
+        self.du_sleeve_y = dus[:, 1]
+        e = self._head_el
+        self.N_head = float(-m.EA_e[e] * (w[e + 1] - w[e]) / m.dz)
         self.N_gauge = m.normal_force(self._gauges)
         self.E_kin_axial = m.E_kin_ax
         self.E_strain_axial = m.E_strain_ax
@@ -256,9 +261,9 @@ class Pile(Component):
         self.W_ext_lateral = m.W_ext_lat
         self.W_Q_head = m.W_Q_head
         self.W_sleeve = m.W_sleeve
-        self.w_field = w.copy()
-        self.u_field_x = u[:, 0].copy()
-        self.u_field_y = u[:, 1].copy()
+        self.w_field = w
+        self.u_field_x = u[:, 0]
+        self.u_field_y = u[:, 1]
 
     def get_state(self) -> Any:
         return self.model.state()

@@ -526,12 +526,12 @@ class PileModel:
         Ku_new = self.K_lat @ u_new
         dubar = 0.5 * (du_new + du_old)
         du2 = 0.5 * (u_new - self.u_prev)
-        self.W_ext_lat += float(np.sum(fl * du2))
+        self.W_ext_lat += float(np.vdot(fl, du2))
         self.W_Q_head += Q_x * du2[0, 0] + Q_y * du2[0, 1]
         self.W_sleeve += float(q_x @ du2[sn, 0] + q_y @ du2[sn, 1])
-        self.W_damp_lat += h * float(np.sum(cl * dubar * dubar))
-        self.E_kin_lat = 0.5 * float(np.sum(du_new * (self.M_lat @ du_new)))
-        self.E_strain_lat = 0.5 * float(np.sum(self.u * Ku_new))
+        self.W_damp_lat += h * float(np.vdot(dubar, cl * dubar))
+        self.E_kin_lat = 0.5 * float(np.vdot(du_new, self.M_lat @ du_new))
+        self.E_strain_lat = 0.5 * float(np.vdot(self.u, Ku_new))
         self.u_prev, self.u, self.Ku = self.u, u_new, Ku_new
         self.du_half_prev, self.du_half = du_old, du_new
         self.t_steps += 1
