@@ -342,6 +342,7 @@ class HammerModel:
         K_closed[self.iA, self.iA] += s.k_A
         self.h_stable = stable_step(M, K_closed)  # per internal step
         self.ram_slice = slice(0, nR)
+        self.m_row = M_R.sum(axis=0)  # momentum of the ram = m_row @ v_ram
 
         self._sin_a = math.sin(s.alpha)
         self._cos_az = math.cos(s.azimuth)
@@ -389,6 +390,16 @@ class HammerModel:
         self.E_strain0 = self.E_strain
         self.E_ram_kin0 = self.E_ram_kin
 
+    def __getstate__(self) -> dict[str, Any]:
+        # ``w`` is a view into ``y``: rebuild it after copying/pickling, never copy it
+        state = dict(self.__dict__)
+        state.pop("w", None)
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self.w = self.y[: self.n]
+
     def get_state(self) -> dict[str, Any]:
         keys = ("y", "u", "delta", "ram_made", "ram_released", "blow_over", "W", "F_prev", "wh_prev")
         st = {k: getattr(self, k) for k in keys}
@@ -434,8 +445,15 @@ class HammerModel:
     def _update_flags(self, d_ra: float, d_af: float) -> None:
         if d_ra > 0.0:
             self.ram_made = True
-        elif self.ram_made and not self.spec.second_impact:
-            self.ram_released = True  # eq. 3.2 / 4.3: the hydraulics catch the ram
+        elif self.ram_made and not self.ram_released and not self.spec.second_impact:
+            # The ram has left the anvil when the contact is open *and* the ram as a whole
+            # moves slower than the anvil (section 4.3: "the ram moves down at a slower
+            # velocity"); from then on the hydraulics catch it (sections 3.2, 4.3).  The
+            # velocity test keeps a momentary opening of the end node (local ringing on
+            # coarse meshes, while the ram still drives the anvil) from ending the blow.
+            u = self.u
+            if u is not None and float(self.m_row @ u[: self.nR]) <= self.m_ram * u[self.iA]:
+                self.ram_released = True
         if self.ram_made and d_af <= 0.0:
             self.blow_over = True  # end of the first blow: shear uncoupled from F_head
 

@@ -1,0 +1,338 @@
+"""Verification of the hammer component (issue 3; thesis section 3.2, GUIDE.md closed forms).
+
+The pile is replaced by :class:`components.testing_parts.DashpotPile` (a semi-infinite
+pile seen from its head, F = Z v, Z = EA/c; with an optional spring to ground).  Numbers
+asserted here are fixed by physics: the plateau Z v0 / 2, the reflection ratio 1/3, the
+closed-form peak of the rigid-ram ODE, energy closure and second-order convergence.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from components.hammer import ALPHA_MAX_DEG, Hammer, HammerLateral
+from components.testing_parts import DashpotPile, pile_impedance
+from cosim.errors import ParameterError
+from cosim.system import System
+from cosim.testing import run_isolated
+
+E_STEEL, RHO_STEEL = 2.1e11, 7800.0
+C_STEEL = math.sqrt(E_STEEL / RHO_STEEL)
+A_PILE = math.pi * (0.9144 - 0.0254) * 0.0254  # 36 inch x 1 inch pile (nomenclature)
+Z_PILE = pile_impedance(A_PILE)
+
+
+def blow(hammer_kw: dict, *, h: float, stop: float, Z: float = Z_PILE, k_pile: float = 0.0, record=("hammer.*",)):
+    """Hammer on a dashpot pile; returns (result, hammer)."""
+    s = System("hammer_on_dashpot")
+    pile = DashpotPile(Z=Z, k=k_pile)
+    ham = Hammer(**hammer_kw)
+    s.add("pile", pile)
+    s.add("hammer", ham)
+    s.connect("hammer.F_head", "pile.F_head")
+    s.connect("pile.w_head", "hammer.w_head")
+    s.connect("pile.v_head", "hammer.v_head")
+    n = round(stop / h)
+    return s.run(n * h, h, record=list(record)), ham
+
+
+def refined_peak(t: np.ndarray, f: np.ndarray) -> tuple[float, float]:
+    """Peak value and time of a sampled signal, refined by a parabola through 3 samples."""
+    i = int(np.argmax(f))
+    y0, y1, y2 = f[i - 1], f[i], f[i + 1]
+    d = 0.5 * (y0 - y2) / (y0 - 2 * y1 + y2)
+    return float(y1 - 0.25 * (y0 - y2) * d), float(t[i] + d * (t[1] - t[0]))
+
+
+def uniform_ram_case(ratio: float, dz: float, beta: float = 0.5, gamma: float = 0.1) -> tuple[dict, float, float]:
+    """A uniform 6.5 m ram of impedance ``ratio * Z_pile``; negligible anvil; elementary rod.
+
+    The anvil springs scale with the mesh, ``k = beta Z c / dz`` (rise time ~ dz / c), the
+    anvil mass is a tenth of a ram cell; both vanish in their effect as dz -> 0, so the
+    tolerance tightens with the mesh.  nu = 0: the closed form is elementary rod theory
+    (Rayleigh-Love adds physical dispersion at the front).  The casing is shortened and,
+    with g = 0, never touches the anvil.  Returns (hammer kwargs, macro step, 2 L / c).
+    """
+    area = ratio * A_PILE
+    length = 6.5
+    k = beta * Z_PILE * C_STEEL / dz
+    kw = dict(
+        A_R1=area, A_R2=area, A_R3=area, L_R1=2.0, L_R2=2.5, L_R3=2.0,
+        m_anvil=gamma * RHO_STEEL * area * dz, k_A=k, g=0.0, nu=0.0, dz=dz,
+        second_impact=True, L_H1=0.5, L_H2=0.5,
+    )
+    t0 = 2 * length / C_STEEL
+    h = t0 / round(t0 / (0.2 * dz / C_STEEL))
+    probe = Hammer(**kw)
+    probe.setup(0.0)
+    kw["substeps"] = max(1, math.ceil(h / (0.95 * probe.model.h_stable)))
+    return kw, h, t0
+
+
+# ------------------------------------------------------------------------------- 1
+def test_matched_impedance_plateau_Zv0_over_2_for_2L_over_c():
+    errors, durations = [], []
+    for dz in (0.1, 0.05, 0.025):
+        kw, h, t0 = uniform_ram_case(1.0, dz)
+        r, ham = blow(kw, h=h, stop=1.5 * t0, record=("hammer.F_head",))
+        t, f = r.time, r["hammer.F_head"]
+        plateau = Z_PILE * ham.model.v0 / 2
+        win = (t > 0.1 * t0) & (t < 0.9 * t0)
+        rel = f[win] / plateau - 1
+        errors.append(float(np.abs(rel).max()))
+        assert abs(rel.mean()) < 1e-3, f"dz={dz}: plateau mean off by {rel.mean():.2e}"
+        # the plateau lasts 2 L / c: from rising through half the plateau to falling
+        # through it (both delayed alike by the anvil springs)
+        t_up = t[np.nonzero(f > 0.5 * plateau)[0][0]]
+        t_down = t[np.nonzero((t > 0.5 * t0) & (f < 0.5 * plateau))[0][0]]
+        durations.append(float((t_down - t_up) / t0 - 1))
+        # and after the ram has passed everything on, it stays small
+        assert np.abs(f[t > 1.1 * t0]).max() < 0.05 * plateau
+    print(f"\nmatched impedance, dz = 0.1, 0.05, 0.025 m: max plateau deviation "
+          f"{np.round(errors, 4)}, duration / (2L/c) - 1 = {np.round(durations, 4)}")
+    # the returning unloading front is smeared by the grid dispersion over ~(2L)^(1/3) dz^(2/3)
+    assert all(0 < d < 0.03 for d in durations) and durations[0] > durations[1] > durations[2]
+    assert errors[0] < 0.04 and errors[1] < 0.015 and errors[2] < 0.005
+    assert errors[0] > errors[1] > errors[2]
+
+
+# ------------------------------------------------------------------------------- 2
+def test_impedance_mismatch_steps_down_by_one_third():
+    kw, h, t0 = uniform_ram_case(2.0, 0.05)
+    r, ham = blow(kw, h=h, stop=3.2 * t0, record=("hammer.F_head",))
+    t, f = r.time, r["hammer.F_head"]
+    f1 = ham.model.v0 * Z_PILE * 2.0 / 3.0  # v0 Zr Zp / (Zr + Zp) with Zr = 2 Zp
+    means = [f[(t > (j + 0.1) * t0) & (t < (j + 0.9) * t0)].mean() for j in range(3)]
+    print(f"\nmismatch: F1/F1_exact = {means[0] / f1:.5f}, steps {means[1] / means[0]:.4f}, {means[2] / means[1]:.4f}")
+    assert means[0] == pytest.approx(f1, rel=2e-3)
+    assert means[1] / means[0] == pytest.approx(1 / 3, rel=0.02)
+    assert means[2] / means[1] == pytest.approx(1 / 3, rel=0.02)
+
+
+# ------------------------------------------------------------------------------- 3
+RIGID_CASE = dict(rigid_ram=True, k_A=2e9, m_anvil=0.01, g=0.0, substeps=4)  # two 2 GN/m in series: 1 GN/m
+RIGID_H = 1e-6
+
+
+def rigid_closed_form(m_ram: float, v0: float, k: float = 1e9, Z: float = Z_PILE) -> tuple[float, float]:
+    """Peak of F'' + (k/Z) F' + (k/M) F = 0, F(0) = 0, F'(0) = k v0 (GUIDE.md)."""
+    beta = k / (2 * Z)
+    wd = math.sqrt(k / m_ram - beta**2)
+    ts = math.atan2(wd, beta) / wd
+    return k * v0 / wd * math.exp(-beta * ts) * math.sin(wd * ts), ts
+
+
+def test_rigid_ram_on_spring_matches_closed_form_ode():
+    r, ham = blow(RIGID_CASE, h=RIGID_H, stop=4e-3, record=("hammer.F_head",))
+    assert ham.model.m_ram == pytest.approx(4574.7)  # the thesis ram
+    f_exact, t_exact = rigid_closed_form(ham.model.m_ram, ham.model.v0)
+    f_peak, t_peak = refined_peak(r.time, r["hammer.F_head"])
+    print(f"\nrigid ram: peak {f_peak / f_exact - 1:+.2e}, time {t_peak / t_exact - 1:+.2e} relative")
+    assert f_peak == pytest.approx(f_exact, rel=0.01)
+    assert t_peak == pytest.approx(t_exact, rel=0.01)
+
+
+# ------------------------------------------------------------------------------- 4
+@pytest.mark.parametrize("second_impact", [False, True])
+def test_energy_closure_without_damping(second_impact):
+    """g = 0: ram kinetic energy at impact = hammer strain + kinetic + work on follower."""
+    r, ham = blow(dict(g=0.0, second_impact=second_impact), h=1e-6, stop=12e-3, k_pile=1e9)
+    e0 = r["hammer.E_ram_kin"][0]
+    assert e0 == pytest.approx(24e3, rel=1e-12)
+    total = r["hammer.E_kin"] + r["hammer.E_strain"] + r["hammer.W_follower"]
+    err = float(np.abs(total - e0).max() / e0)
+    print(f"\nenergy closure (second_impact={second_impact}): max |error| = {err:.2e} of E_blow")
+    assert err < 1e-3
+    assert r["hammer.W_follower"][-1] > 0.5 * e0  # most energy went into the pile
+
+
+def test_energy_closure_with_gravity_and_static_start():
+    r, ham = blow({}, h=1e-6, stop=12e-3, k_pile=1e9)
+    total = r["hammer.E_kin"] + r["hammer.E_strain"] + r["hammer.E_pot"] + r["hammer.W_follower"]
+    e0 = r["hammer.E_ram_kin"][0] + r["hammer.E_strain"][0]
+    assert r["hammer.E_pot"][0] == 0.0 and r["hammer.W_follower"][0] == 0.0
+    assert float(np.abs(total - e0).max()) < 1e-3 * r["hammer.E_ram_kin"][0]
+
+
+# ------------------------------------------------------------------------------- 5
+def test_peak_force_converges_under_refinement():
+    peaks = []
+    for j in range(4):
+        dz, h = 0.25 / 2**j, 2e-6 / 2**j
+        r, _ = blow(dict(dz=dz), h=h, stop=2.4e-3, k_pile=1e8, record=("hammer.F_head",))
+        peaks.append(refined_peak(r.time, r["hammer.F_head"])[0])
+    diffs = np.abs(np.diff(peaks))
+    orders = np.log2(diffs[:-1] / diffs[1:])
+    print(f"\npeak follower force {np.round(np.array(peaks) / 1e6, 4)} MN for dz = 0.25 .. 0.03125 m; "
+          f"differences {np.round(diffs / 1e3, 1)} kN; observed orders {np.round(orders, 2)}")
+    assert np.all(diffs[1:] < diffs[:-1])
+    assert np.all((orders > 1.0) & (orders < 4.0))
+    assert diffs[-1] < 1e-3 * peaks[-1]
+
+
+# ------------------------------------------------------------------------------- 6
+@pytest.mark.parametrize(
+    "kw, words",
+    [
+        (dict(m_anvil=-938.0), ["m_anvil", "-938", "> 0"]),
+        (dict(k_A=-1.0), ["k_A", "> 0"]),
+        (dict(k_H=0.0), ["k_H", "> 0"]),
+        (dict(L_R2=0.0), ["L_R2", "> 0"]),
+        (dict(L_H1=0.0), ["L_H1"]),
+        (dict(A_R1=-0.028), ["A_R1"]),
+        (dict(rho=-7800.0), ["rho"]),
+        (dict(alpha=math.radians(10.5)), ["alpha", "10.5", "[0, 10] degrees"]),
+        (dict(alpha=-0.01), ["alpha", "degrees"]),
+        (dict(substeps=0), ["substeps", "whole number"]),
+    ],
+)
+def test_bad_parameters_raise_clear_errors(kw, words):
+    with pytest.raises(ValueError) as info:
+        Hammer(**kw)
+    msg = str(info.value)
+    assert "Hammer" in msg
+    for w in words:
+        assert w in msg
+
+
+def test_wall_thicker_than_radius_is_rejected_at_setup():
+    ham = Hammer(t_H1=0.3)
+    with pytest.raises(ParameterError, match="t_H1.*D_H1"):
+        ham.setup(0.0)
+
+
+def test_step_above_stable_limit_raises():
+    ham = Hammer()
+    ham.setup(0.0)
+    limit = ham.max_step()
+    assert 1e-5 < limit < 1e-4  # default mesh: dz = 0.25 m, k_A = 57.8 GN/m
+    with pytest.raises(ParameterError, match="stable limit"):
+        run_isolated(Hammer(), step=1.5 * limit, stop_time=3 * limit * 1.5, inputs={"w_head": 0.0, "v_head": 0.0})
+    ham.initialise()
+    with pytest.raises(ParameterError, match="dz = 0.25 m, k_A = 5.78e\\+10 N/m"):
+        ham.do_step(0.0, 1.5 * limit)
+    # sub-steps raise the macro limit proportionally
+    ham3 = Hammer(substeps=3)
+    ham3.setup(0.0)
+    assert ham3.max_step() == pytest.approx(3 * limit)
+
+
+# ------------------------------------------------------------------------------- interface
+def test_defaults_weigh_like_an_ihc_s90_and_static_load_after_setup():
+    ham = Hammer()
+    ham.setup(0.0)
+    m = ham.model
+    assert m.m_ram == pytest.approx(4574.7, rel=1e-9)
+    assert m.m_ram + m.m_casing + m.m_anvil == pytest.approx(9.7e3, rel=0.005)
+    assert m.v0 == pytest.approx(math.sqrt(2 * 24e3 / 4574.7))
+    assert ham.F_head == pytest.approx((938.0 + m.m_casing) * 9.81, rel=1e-12)
+    assert ham.get("E_ram_kin") == pytest.approx(24e3)
+
+
+def test_static_start_nothing_moves_but_the_ram():
+    """Pile initialised first under the static load, then the hammer on the settled head."""
+    s = System()
+    pile = DashpotPile(Z=Z_PILE, k=1e9)
+    ham = Hammer()
+    s.add("pile", pile)
+    s.add("hammer", ham)
+    s.connect("hammer.F_head", "pile.F_head")
+    s.connect("pile.w_head", "hammer.w_head")
+    s.connect("pile.v_head", "hammer.v_head")
+    r = s.run(2e-6, 1e-6, record=["hammer.*", "pile.*"])
+    m = ham.model
+    w_settled = m.F_static / 1e9
+    assert r["pile.w_head"][0] == pytest.approx(w_settled, rel=1e-12)
+    assert r["pile.v_head"][0] == pytest.approx(0.0, abs=1e-12)
+    assert r["hammer.F_head"][0] == pytest.approx(m.F_static, rel=1e-9)
+    # at t = 0: casing and anvil in equilibrium; the ram in free flight at v0
+    fresh = Hammer()
+    fresh.setup(0.0)
+    fresh.set("w_head", w_settled)
+    fresh.initialise()
+    fresh.evaluate()
+    a = fresh.model._a_cache
+    assert np.abs(a[m.nR:]).max() < 1e-6  # m/s2, against g = 9.81
+    assert np.allclose(a[: m.nR], 9.81, rtol=1e-9)
+    assert fresh.contact_anvil_follower and fresh.contact_casing_anvil and not fresh.contact_ram_anvil
+
+
+def test_lateral_shear_during_first_blow_only():
+    alpha, az = math.radians(2.0), math.radians(30.0)
+    r, _ = blow(dict(alpha=alpha, azimuth=az), h=2e-6, stop=8e-3, k_pile=5e9)
+    f, qx, qy = r["hammer.F_head"], r["hammer.Q_head_x"], r["hammer.Q_head_y"]
+    first = r["hammer.first_blow"]
+    assert first[0] and not first[-1]
+    # the first blow ends where the anvil-follower contact first opens (F = 0 there); the
+    # flag, a state, drops at the next point
+    end = int(np.argmin(r["hammer.contact_anvil_follower"]))
+    assert end > 0 and f[end] == 0.0
+    assert np.all(first[: end + 1]) and not np.any(first[end + 1 :])
+    np.testing.assert_allclose(qx[:end], f[:end] * math.sin(alpha) * math.cos(az), rtol=1e-12)
+    np.testing.assert_allclose(qy[:end], f[:end] * math.sin(alpha) * math.sin(az), rtol=1e-12)
+    assert np.all(qx[end:] == 0.0) and np.all(qy[end:] == 0.0)
+    assert np.any(f[end:] > 0.0)  # the casing lands on the anvil later: F again, no shear
+    # the ram left the anvil (and was caught) before the blow ended
+    assert not r["hammer.contact_ram_anvil"][end]
+
+
+def test_lateral_properties_record():
+    ham = Hammer()
+    lat = ham.lateral_properties()
+    assert isinstance(lat, HammerLateral)
+    names = [s.name for s in lat.sections]
+    assert names == ["H1", "H2a", "H2b"]
+    ham.setup(0.0)
+    assert lat.casing_mass == pytest.approx(ham.model.m_casing, rel=1e-12)
+    assert lat.total_mass == pytest.approx(ham.model.m_casing + ham.model.m_ram + 938.0, rel=1e-12)
+    h1 = lat.sections[0]
+    d_in = 0.55 - 2 * 0.029
+    assert h1.EI == pytest.approx(2.1e11 * math.pi / 64 * (0.55**4 - d_in**4))
+    assert h1.length == pytest.approx(7.5)
+    assert lat.sections[-1].z_bottom == pytest.approx(2.0 - 0.2)  # sleeve overlaps the follower
+    assert lat.rotary_inertia(lat.centre_of_mass) < lat.rotary_inertia(0.0)
+    with pytest.raises(AttributeError):
+        h1.area = 1.0  # frozen
+
+
+# ------------------------------------------------------------------------------- contract
+def test_step_is_pure_and_state_roundtrips():
+    """The same (state, inputs, h) gives bitwise the same step, evaluate() or not."""
+    a, b = Hammer(substeps=2), Hammer(substeps=2)
+    for x in (a, b):
+        x.setup(0.0)
+        x.set("w_head", 1e-3)
+        x.initialise()
+    rng = np.random.default_rng(1)
+    for n in range(300):
+        w = 1e-3 + 1e-6 * n + 1e-8 * rng.standard_normal()
+        a.set("w_head", w)
+        b.set("w_head", w)
+        a.set("v_head", 1e-3)
+        b.set("v_head", 1e-3)
+        a.evaluate()  # b is never evaluated
+        a.do_step(n * 2e-6, 2e-6)
+        b.do_step(n * 2e-6, 2e-6)
+    assert np.array_equal(a.model.y, b.model.y) and np.array_equal(a.model.u, b.model.u)
+    saved = a.get_state()
+    a.do_step(0.0, 2e-6)
+    after = a.model.y.copy()
+    a.set_state(saved)
+    a.do_step(0.0, 2e-6)
+    assert np.array_equal(a.model.y, after)
+
+
+def test_substeps_agree_with_single_steps():
+    r1, _ = blow({}, h=1e-6, stop=2.4e-3, record=("hammer.F_head",))
+    r4, _ = blow(dict(substeps=4), h=4e-6, stop=2.4e-3, record=("hammer.F_head",))
+    f1 = r1["hammer.F_head"][::4]
+    f4 = r4["hammer.F_head"]
+    assert np.abs(f4 - f1).max() < 0.02 * f1.max()
+
+
+def test_alpha_limit_constant():
+    assert ALPHA_MAX_DEG == 10.0
+    Hammer(alpha=math.radians(10.0))  # the end of the range is valid
