@@ -29,7 +29,7 @@ def main(n: int = 20000) -> None:
     p.initialise()
     h = 5e-5
     m = p.model
-    q = np.zeros(len(m.sleeve_nodes))
+    q = np.zeros(len(m.sleeve_index))
     m.step(h, 0.0, 0.0, 0.0, q, q)  # factorise once
     t0 = time.perf_counter()
     for _ in range(n):
@@ -55,7 +55,7 @@ def main(n: int = 20000) -> None:
         )
         t_master = (time.perf_counter() - t0) / n * 1e6
 
-    print(f"nodes {m.n_nodes}, sleeve nodes {len(m.sleeve_nodes)}, Courant limit {p.max_step():.4e} s")
+    print(f"nodes {m.n_nodes}, sleeve nodes {len(m.sleeve_index)}, Courant limit {p.max_step():.4e} s")
     print(f"model step      {t_model:7.1f} us")
     print(f"component step  {t_comp:7.1f} us")
     print(f"run_isolated    {t_master:7.1f} us per step (master, script, recording)")

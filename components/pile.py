@@ -208,12 +208,8 @@ class Pile(Component):
         super().setup(start_time)
         self.model = PileModel(self.spec())
         m = self.model
-        sn = m.sleeve_nodes
-        # the sleeve nodes are consecutive: a slice is cheaper than fancy indexing
-        self._sn = slice(int(sn[0]), int(sn[-1]) + 1)
         self._gauges = m.gauge_elements()
-        self._head_el = min(m.i_pile_head, m.n_nodes - 2)
-        self.z_sleeve[...] = m.z[sn]
+        self.z_sleeve[...] = m.z[m.sleeve_nodes]
         self.z_nodes[...] = m.z
         self.z_mudline = self.model.spec.geometry.z_mudline
         self._publish()
@@ -234,21 +230,18 @@ class Pile(Component):
         # The model rebinds (never mutates) its state arrays each step, so views are safe
         # here; getters copy arrays anyway.
         m = self.model
-        sn = self._sn
         w, u = m.w, m.u
-        v_half, v_prev = m.v_half, m.v_half_prev
         self.w_head = float(w[0])
-        self.v_head = float(1.5 * v_half[0] - 0.5 * v_prev[0])
+        self.v_head = m.head_velocity()
         self.u_head_x = float(u[0, 0])
         self.u_head_y = float(u[0, 1])
-        us = u[sn]
-        dus = 1.5 * m.du_half[sn] - 0.5 * m.du_half_prev[sn]
+        us = m.sleeve_displacement()
+        dus = m.sleeve_velocity()
         self.u_sleeve_x = us[:, 0]
         self.u_sleeve_y = us[:, 1]
         self.du_sleeve_x = dus[:, 0]
         self.du_sleeve_y = dus[:, 1]
-        e = self._head_el
-        self.N_head = float(-m.EA_e[e] * (w[e + 1] - w[e]) / m.dz)
+        self.N_head = m.head_normal_force()
         self.N_gauge = m.normal_force(self._gauges)
         self.E_kin_axial = m.E_kin_ax
         self.E_strain_axial = m.E_strain_ax

@@ -296,7 +296,10 @@ class PileModel:
         n = self.n_nodes = geo.n_elements + 1
         n_el = n - 1
         self.i_pile_head = geo.n_follower
-        self.sleeve_nodes = sleeve_node_indices(spec)
+        idx = sleeve_node_indices(spec)
+        self.sleeve_index = idx
+        # consecutive by construction: a slice indexes faster than an index array
+        self.sleeve_nodes = slice(int(idx[0]), int(idx[-1]) + 1)
         sec = [geo.follower] * geo.n_follower + [geo.pile] * (n_el - geo.n_follower)
         A_e = np.array([s.area for s in sec])
         I_e = np.array([s.I for s in sec])
@@ -537,6 +540,8 @@ class PileModel:
         self.t_steps += 1
 
     # ------------------------------------------------------------------ derived outputs
+    # The component publishes exactly these, so an assembled hammer + pile component that
+    # calls them gets bit-identical coupling values.
     def velocity(self) -> np.ndarray:
         """Axial velocity estimate at the current time, ``(3 v_{n-1/2} - v_{n-3/2})/2``."""
         return 1.5 * self.v_half - 0.5 * self.v_half_prev
@@ -544,10 +549,28 @@ class PileModel:
     def lateral_velocity(self) -> np.ndarray:
         return 1.5 * self.du_half - 0.5 * self.du_half_prev
 
+    def head_velocity(self) -> float:
+        """Axial velocity of the follower top (node 0) at the current time."""
+        return float(1.5 * self.v_half[0] - 0.5 * self.v_half_prev[0])
+
+    def sleeve_displacement(self) -> np.ndarray:
+        """Lateral displacement (n_sleeve, 2) of the sleeve nodes."""
+        return self.u[self.sleeve_nodes]
+
+    def sleeve_velocity(self) -> np.ndarray:
+        """Lateral velocity estimate (n_sleeve, 2) of the sleeve nodes."""
+        sn = self.sleeve_nodes
+        return 1.5 * self.du_half[sn] - 0.5 * self.du_half_prev[sn]
+
     def normal_force(self, element: np.ndarray | int) -> np.ndarray:
         """Compressive-positive normal force ``-EA dw/dz`` in the given elements (strain-gauge force)."""
         e = np.asarray(element)
         return -self.EA_e[e] * (self.w[e + 1] - self.w[e]) / self.dz
+
+    def head_normal_force(self) -> float:
+        """Normal force in the first pile element below the follower joint (compression positive)."""
+        e = min(self.i_pile_head, self.n_nodes - 2)
+        return float(-self.EA_e[e] * (self.w[e + 1] - self.w[e]) / self.dz)
 
     def gauge_elements(self) -> np.ndarray:
         d = np.asarray(self.spec.gauge_depths, float)

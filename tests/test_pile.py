@@ -409,3 +409,23 @@ def test_bad_grid_and_step() -> None:
         warnings.simplefilter("ignore")
         with pytest.raises(ParameterError, match="stable"):
             run_isolated(Pile(), step=2e-4, stop_time=2e-3)
+
+
+def test_get_and_set_state_roundtrip() -> None:
+    p = built(inclination=1.0)
+    p.F_head = 1e5
+    p.initialise()
+    p.F_head, p.Q_head_x = 2e6, 1e4
+    for i in range(20):
+        p.do_step(i * 5e-5, 5e-5)
+    saved = p.get_state()
+    first = []
+    for i in range(20):
+        p.do_step(i * 5e-5, 5e-5)
+        first.append((p.w_head, p.v_head, p.u_sleeve_x.copy(), p.E_kin_lateral))
+    p.set_state(saved)
+    for i in range(20):
+        p.do_step(i * 5e-5, 5e-5)
+        w, v, us, ek = first[i]
+        assert (p.w_head, p.v_head, p.E_kin_lateral) == (w, v, ek)
+        np.testing.assert_array_equal(p.u_sleeve_x, us)
