@@ -27,7 +27,10 @@ The FMU's resources hold the slave script, pythonfmu's Python runtime, the cosim
 (``cosim/__init__.py``, ``component.py``, ``ports.py``, ``errors.py`` plus any further
 ``cosim`` module the bundled code imports, found by scanning its imports) and the whole
 ``components`` package (``.py`` and data files); a component class defined elsewhere has
-its module file bundled too.  The project itself need not be installed in the host.
+its module file bundled too.  The project itself need not be installed in the host; if
+the host can import ``cosim`` / ``components`` itself, its own copies are used (so the
+behaviour does not depend on import order, and nothing is imported from the extracted
+FMU directory that a host may delete while the process lives on).
 
 The host must provide a CPython (3.11 tested) with numpy, scipy and attrs importable:
 
@@ -53,6 +56,7 @@ import inspect
 import io
 import re
 import shutil
+import sys
 import tempfile
 import uuid
 import xml.etree.ElementTree as ET
@@ -118,17 +122,21 @@ def export_fmu(
         project_files = _bundle(cls, tmp_dir / "bundle")
         out_dir = tmp_dir / "out"
         out_dir.mkdir()
-        if fmi_version == 2:
-            from pythonfmu.builder import FmuBuilder
+        # the builders import the slave script in this process (and pythonfmu leaves its
+        # folder on sys.path): restore both afterwards
+        saved_path = sys.path[:]
+        try:
+            if fmi_version == 2:
+                from pythonfmu.builder import FmuBuilder
 
-            built = FmuBuilder.build_FMU(script, dest=out_dir, project_files=project_files)
-        else:
-            from pythonfmu3.builder import FmuBuilder as Fmu3Builder
+                built = FmuBuilder.build_FMU(script, dest=out_dir, project_files=project_files)
+            else:
+                from pythonfmu3.builder import FmuBuilder as Fmu3Builder
 
-            built = Fmu3Builder.build_FMU(script, dest=out_dir, project_files=project_files)
-        import sys
-
-        sys.modules.pop(module, None)
+                built = Fmu3Builder.build_FMU(script, dest=out_dir, project_files=project_files)
+        finally:
+            sys.path[:] = saved_path
+            sys.modules.pop(module, None)
         _postprocess(Path(built), path, spec, fmi_version, cls)
     return path
 
@@ -358,6 +366,27 @@ import os
 import sys
 
 _RES = os.path.dirname(os.path.abspath(__file__))
+
+
+def _prefer_host(pkg):
+    """Use the host's own copy of a project package if it has one (whatever the import
+    order, and so that nothing is imported from this FMU's extracted directory, which the
+    host may delete while the process lives on); the bundled copy is the fallback."""
+    import importlib.util
+
+    if pkg in sys.modules:
+        return
+    saved = sys.path[:]
+    sys.path[:] = [p for p in sys.path if os.path.abspath(p or os.curdir) != _RES]
+    try:
+        if importlib.util.find_spec(pkg) is not None:
+            importlib.import_module(pkg)
+    finally:
+        sys.path[:] = saved
+
+
+for _pkg in ("cosim", "components"):
+    _prefer_host(_pkg)
 if _RES not in sys.path:
     sys.path.insert(0, _RES)
 

@@ -603,12 +603,13 @@ class FMUComponent(Component):
         port = self._port(name)
         if port.causality is Causality.OUTPUT:
             raise KeyError(f"{self._who()}: {name!r} is an output and cannot be set")
-        if port.causality is Causality.PARAMETER and (self._slave is None or not self._initialised):
-            # before (or during) initialisation a parameter is remembered, so that setup
-            # (re)applies it and ``parameters`` reports it
+        if port.causality is Causality.PARAMETER:
+            # validated and remembered, so that a later setup (re)applies it and
+            # ``parameters`` reports it; sent to the FMU too if it is instantiated
             self._set_parameter(name, value)
             if self._slave is None:
                 return
+            value = self._param_values[name]
         elif self._slave is None:
             raise KeyError(f"{self._who()}: {name!r} can only be set after setup (the FMU is not instantiated)")
         self.make_setter([name])([value])

@@ -352,3 +352,23 @@ def test_fmi2_scalars_without_grouping(fmus: dict) -> None:
     assert "u" not in ports and ports["y[1]"].shape == ()
     # element-wise feedthrough as written: each y[i] depends on every u element
     assert ports["y[1]"].depends_on == ("u[0]", "u[1]", "u[2]") and ports["s[0]"].depends_on == ()
+
+
+def test_export_leaves_sys_path_alone(tmp_path: Path) -> None:
+    before = list(sys.path)
+    export_fmu(Mass, tmp_path / "m.fmu", 2)
+    assert sys.path == before
+
+
+def test_host_copy_of_project_preferred_when_importable(fmus: dict, tmp_path: Path) -> None:
+    # a fresh Python that CAN import the project, loading the FMU before importing it itself
+    repo = str(Path(__file__).resolve().parent.parent)
+    code = (
+        "import sys, json\nfrom fmpy import simulate_fmu\n"
+        f"simulate_fmu({str(fmus['osc', 2])!r}, stop_time=0.05, step_size=0.01)\n"
+        "print(json.dumps([sys.modules['cosim'].__file__, sys.modules['components'].__file__]))\n"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    cosim_file, components_file = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert cosim_file.startswith(repo) and components_file.startswith(repo)
