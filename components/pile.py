@@ -41,7 +41,23 @@ from cosim.ports import finite, in_range, input_port, non_negative, output_port,
 from .pile_model import INCH, HammerInertia, PileGeometry, PileModel, PileSpec, TubeSection, WaterSpec
 from .soil import SoilProfile
 
-__all__ = ["Pile"]
+__all__ = ["Pile", "hammer_lateral_parameters"]
+
+
+def hammer_lateral_parameters(lateral: Any) -> dict[str, float]:
+    """Pile parameters for the hammer's lateral inertia from the hammer's lateral properties.
+
+    ``lateral`` is duck-typed on what ``components.hammer.HammerLateral`` offers:
+    ``total_mass`` (kg), ``centre_of_mass`` (z, m, down from the follower top) and
+    ``rotary_inertia(z_ref)`` (kg m2 about a horizontal axis at depth z_ref).  The whole
+    hammer (casing, ram, anvil) rides laterally on the follower top as one rigid body.
+    """
+    z_cg = float(lateral.centre_of_mass)
+    return {
+        "hammer_mass": float(lateral.total_mass),
+        "hammer_inertia": float(lateral.rotary_inertia(z_cg)),
+        "hammer_cog_height": -z_cg,
+    }
 
 
 def _penetration_ok(instance: Any, attribute: Any, value: float) -> None:
@@ -121,7 +137,7 @@ class Pile(Component):
     # ---------------------------------------------------------------- hammer casing (lateral)
     hammer_mass: float = parameter(0.0, unit="kg", description="hammer casing mass riding on the follower top (lateral)", validator=non_negative)
     hammer_inertia: float = parameter(0.0, unit="kg.m2", description="casing rotary inertia about its centre of gravity", validator=non_negative)
-    hammer_cog_height: float = parameter(0.0, unit="m", description="casing centre of gravity above the follower top", validator=non_negative)
+    hammer_cog_height: float = parameter(0.0, unit="m", description="casing centre of gravity above the follower top (negative: below)", validator=finite)
     # ---------------------------------------------------------------- sleeve and gauges
     sleeve_height: float = parameter(1.5, unit="m", description="pile sleeve height", validator=positive)
     sleeve_top_above_mudline: float = parameter(3.0, unit="m", description="height of the sleeve top above the mudline", validator=finite)

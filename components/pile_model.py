@@ -203,7 +203,7 @@ class HammerInertia:
 
     mass: float = attrs.field(default=0.0, validator=_nonneg)
     inertia: float = attrs.field(default=0.0, validator=_nonneg)  # about its CoG, horizontal axis
-    cog_height: float = attrs.field(default=0.0, validator=_nonneg)  # CoG above the follower top
+    cog_height: float = attrs.field(default=0.0, validator=_fin)  # CoG above the follower top (< 0: below)
 
 
 @attrs.frozen

@@ -429,3 +429,29 @@ def test_get_and_set_state_roundtrip() -> None:
         w, v, us, ek = first[i]
         assert (p.w_head, p.v_head, p.E_kin_lateral) == (w, v, ek)
         np.testing.assert_array_equal(p.u_sleeve_x, us)
+
+
+def test_hammer_lateral_inertia_rides_on_the_top() -> None:
+    from components.pile import hammer_lateral_parameters
+
+    class Lateral:  # what components.hammer.HammerLateral offers
+        total_mass = 9700.0
+        centre_of_mass = -3.0
+
+        @staticmethod
+        def rotary_inertia(z_ref: float) -> float:
+            return 2.0e4 + 9700.0 * (z_ref + 3.0) ** 2
+
+    kw = hammer_lateral_parameters(Lateral())
+    assert kw == {"hammer_mass": 9700.0, "hammer_inertia": 2.0e4, "hammer_cog_height": 3.0}
+    bare, loaded = built(), built(**kw)
+    M0, M1 = bare.model.M_lat.toarray(), loaded.model.M_lat.toarray()
+    # rigid body: translation mass and moment of inertia about the follower top
+    one, theta = np.ones(M0.shape[0]), bare.model.z - 0.0
+    assert one @ (M1 - M0) @ one == pytest.approx(9700.0)
+    assert theta @ (M1 - M0) @ theta == pytest.approx(2.0e4 + 9700.0 * 3.0**2)
+    assert one @ (M1 - M0) @ theta == pytest.approx(9700.0 * -3.0)  # CoG 3 m above the top (z = -3)
+    # and it lowers the lateral frequencies
+    lo = np.sqrt(gen_eig(loaded.model.M_lat, loaded.model.K_lat)[:3])
+    hi = np.sqrt(gen_eig(bare.model.M_lat, bare.model.K_lat)[:3])
+    assert np.all(lo < hi)
