@@ -244,13 +244,18 @@ class FMUComponent(Component):
     def _build_ports(self) -> None:
         md = self.model_description
         table = _FMI2_TYPES if self.fmi_major == 2 else _FMI3_TYPES
-        by_vr_var: dict[int, Any] = {}
         groups: dict[tuple[str, str], list[tuple[tuple[int, ...], Any]]] = {}
         singles: list[Any] = []
         for v in md.modelVariables:
             if v.causality not in _CAUSALITY or v.type not in table:
                 continue
-            by_vr_var[id(v)] = v
+            if self.fmi_major == 3 and v.shape and table[v.type][0] is not VarType.REAL:
+                # ports may only be Real arrays (cosim.ports): leave this one out, loudly
+                logger.warning(
+                    "FMU %s: %s array variable %r is not supported and is not exposed as a port",
+                    self.path.name, v.type, v.name,
+                )
+                continue
             m = _ELEMENT_RE.match(v.name) if (self._group and self.fmi_major == 2) else None
             if m and table[v.type][0] is VarType.REAL:
                 idx = tuple(int(i) for i in m.group("idx").split(","))
@@ -278,6 +283,7 @@ class FMUComponent(Component):
             entries.append((md.modelVariables.index(v), v.name, [v], tuple(v.shape or ()) if self.fmi_major == 3 else ()))
         entries.sort()
 
+        members_of: dict[str, list[Any]] = {}
         deps_by_var: dict[int, Any] = {}
         for u in md.outputs:
             if u.variable is not None:
@@ -294,6 +300,7 @@ class FMUComponent(Component):
                 start = _parse_start(v.start, vtype, shape)
             for m in members:
                 port_of_var[id(m)] = name
+            members_of[name] = members
             try:
                 variability = Variability(v.variability) if v.variability else None
             except ValueError:
@@ -322,9 +329,8 @@ class FMUComponent(Component):
                     self._ports[name] = attrs.evolve(port, depends_on=())
                     var.port = self._ports[name]
                 continue
-            members = [m for m in md.modelVariables if port_of_var.get(id(m)) == name]
             deps: list[str] | None = []
-            for m in members:
+            for m in members_of[name]:
                 d = deps_by_var.get(id(m), None)
                 if id(m) not in deps_by_var or d is None:
                     deps = None
@@ -819,9 +825,10 @@ class FMUComponent(Component):
         var = self._vars[name]
         if self.fmi_major == 2:
             # FMI 2 arrays are flattened scalars: the element has its own value reference
-            single = _Var(attrs.evolve(var.port, shape=()), var.kind, var.ctype, [var.vrs[index]], 1)
+            if not 0 <= index < len(var.vrs):
+                raise IndexError(f"{self._who()}.{name}: index {index} out of range 0..{len(var.vrs) - 1}")
             fn = self._raw(f"Set{var.kind}")
-            vr_arr = (ctypes.c_uint * 1)(single.vrs[0])
+            vr_arr = (ctypes.c_uint * 1)(var.vrs[index])
             buf = (ctypes.c_double * 1)()
             handle = self._handle
 
