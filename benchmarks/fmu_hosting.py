@@ -9,7 +9,8 @@ The same FMI 2 FMU (the exported ``Mass``) is driven in the same process twice:
   per step, with the same force arithmetic in Python and the position appended to a list.
 
 Both produce identical trajectories (checked); the ratio master/raw of the wall time per
-step is the hosting overhead.  Target: within 1.5x.  Run ``python benchmarks/fmu_hosting.py``.
+step (exitInitializationMode + step loop in both; set-up and terminate excluded; best of
+3 interleaved runs) is the hosting overhead.  Target: within 1.5x.  Run ``python benchmarks/fmu_hosting.py``.
 """
 
 from __future__ import annotations
@@ -36,13 +37,13 @@ def _master(fmu: Path, n_steps: int) -> tuple[float, np.ndarray]:
     system.connect("mass.x", "spring.x_a")
     system.connect("mass.v", "spring.v_a")
     system.connect("spring.F_a", "mass.F")
-    t0 = time.perf_counter()
     import warnings
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # spring.x_b/v_b stay at 0 on purpose
         result = system.run(n_steps * H, H, record=["mass.x"], progress=False)
-    return time.perf_counter() - t0, np.asarray(result["mass.x"])
+    # the master's own clock: initialise + step loop (set-up, extraction, terminate excluded)
+    return float(result.metadata["wall_time"]), np.asarray(result["mass.x"])
 
 
 def _raw(fmu: Path, n_steps: int) -> tuple[float, np.ndarray]:
@@ -53,12 +54,12 @@ def _raw(fmu: Path, n_steps: int) -> tuple[float, np.ndarray]:
     vr = {v.name: v.valueReference for v in md.modelVariables}
     unzip = extract(str(fmu))
     try:
-        t0 = time.perf_counter()
         slave = FMU2Slave(guid=md.guid, unzipDirectory=unzip, modelIdentifier=md.coSimulation.modelIdentifier,
                           instanceName="mass")
         slave.instantiate()
         slave.setupExperiment(startTime=0.0)
         slave.enterInitializationMode()
+        t0 = time.perf_counter()
         slave.exitInitializationMode()
         vr_f, vr_xv = [vr["F"]], [vr["x"], vr["v"]]
         xs = []
@@ -70,9 +71,10 @@ def _raw(fmu: Path, n_steps: int) -> tuple[float, np.ndarray]:
             slave.doStep(n * H, H)
             x, v = slave.getReal(vr_xv)
         xs.append(x)
+        elapsed = time.perf_counter() - t0
         slave.terminate()
         slave.freeInstance()
-        return time.perf_counter() - t0, np.array(xs)
+        return elapsed, np.array(xs)
     finally:
         shutil.rmtree(unzip, ignore_errors=True)
 
