@@ -343,6 +343,23 @@ class HammerModel:
         self.h_stable = stable_step(M, K_closed)  # per internal step
         self.ram_slice = slice(0, nR)
         self.m_row = M_R.sum(axis=0)  # momentum of the ram = m_row @ v_ram
+        # Monitoring in three matrix products on X = [w, P_RA, P_H, F, 1, 1, v]:
+        # X * (S X) holds w*(K w), f_g.w, ram momentum and v*(M v); R sums them up.
+        nx = 2 * n + 5
+        S = np.zeros((nx, nx))
+        S[:n, :n] = K
+        S[n + 3, :n] = self.f_g
+        S[n + 4, n + 5 : n + 5 + nR] = self.m_row
+        S[n + 5 :, n + 5 :] = M
+        R = np.zeros((5, nx))
+        R[0, :n] = 0.5  # rod strain energy
+        R[1, n + 5 :] = 0.5  # kinetic energy, all
+        R[2, n + 5 : n + 5 + nR] = 0.5  # kinetic energy, ram
+        R[3, n + 3] = 1.0  # f_g . w
+        R[4, n + 4] = 1.0  # ram momentum
+        self.S, self.R = S, R
+        self._SX = np.zeros(nx)
+        self._e5 = np.zeros(5)
 
         self._sin_a = math.sin(s.alpha)
         self._cos_az = math.cos(s.azimuth)
@@ -362,12 +379,13 @@ class HammerModel:
         rhs = self.f_g[nR : nR + nC].copy()
         rhs[e] += s.k_H * z_a
         w_c = np.linalg.solve(K_C, rhs)
-        self.y = np.zeros(n + 4)
+        self.X = np.zeros(2 * n + 5)  # [w, P_RA, P_H, F, 1, 1, v-monitor]
+        self.X[n + 3] = 1.0
+        self.X[n + 4] = 1.0
+        self._views()
         self.y[:nR] = z_a
         self.y[nR : nR + nC] = w_c
         self.y[self.iA] = z_a
-        self.y[n + 3] = 1.0
-        self.w = self.y[:n]  # view: the displacements
         self.w_init = self.w.copy()
         self.v0_vec = np.zeros(n)
         self.v0_vec[:nR] = self.v0
@@ -390,15 +408,22 @@ class HammerModel:
         self.E_strain0 = self.E_strain
         self.E_ram_kin0 = self.E_ram_kin
 
+    def _views(self) -> None:
+        n = self.n
+        self.y = self.X[: n + 4]  # augmented state [w, P_RA, P_H, F, 1] (G @ y = a)
+        self.w = self.X[:n]  # displacements
+        self.v_mon = self.X[n + 5 :]  # scratch: scaled velocities at t_n (monitoring)
+
     def __getstate__(self) -> dict[str, Any]:
-        # ``w`` is a view into ``y``: rebuild it after copying/pickling, never copy it
+        # y, w and v_mon are views into X: rebuild them after copying/pickling
         state = dict(self.__dict__)
-        state.pop("w", None)
+        for k in ("y", "w", "v_mon"):
+            state.pop(k, None)
         return state
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         self.__dict__.update(state)
-        self.w = self.y[: self.n]
+        self._views()
 
     def get_state(self) -> dict[str, Any]:
         keys = ("y", "u", "delta", "ram_made", "ram_released", "blow_over", "W", "F_prev", "wh_prev")
@@ -409,8 +434,10 @@ class HammerModel:
 
     def set_state(self, st: dict[str, Any]) -> None:
         for k, v in st.items():
-            setattr(self, k, v.copy() if isinstance(v, np.ndarray) else v)
-        self.w = self.y[:self.n]
+            if k == "y":
+                self.y[...] = v
+            else:
+                setattr(self, k, v.copy() if isinstance(v, np.ndarray) else v)
         self.Gd2 = None if self.delta is None else self.G * (self.delta * self.delta)
         self.gen += 1
         self._cache_key = None
@@ -472,21 +499,27 @@ class HammerModel:
         self.Q_x = q * self._cos_az
         self.Q_y = q * self._sin_az
         self.contact_af = f > 0.0
-        # velocities at t_n (explicit second-order estimate)
+        # velocities at t_n, the explicit second-order estimate v_{n-1/2} + (d/2) a_n,
+        # kept scaled by d (u = d v_{n-1/2}) to save operations
+        vm = self.v_mon
         if self.u is None:
-            v = self.v0_vec
+            np.copyto(vm, self.v0_vec)
+            d = 1.0
         else:
             d = self.delta
-            v = self.u / d + (0.5 * d) * a
-        w = self.w
-        Mv = self.M @ v
-        nR = self.nR
-        self.E_ram_kin = 0.5 * float(v[:nR] @ Mv[:nR])
-        self.E_kin = 0.5 * float(v @ Mv)
-        self.v_ram = float(Mv[:nR].sum()) / self.m_ram
-        e_springs = 0.5 * (p_ra * p_ra / s.k_A + f * f / s.k_A + p_sh * p_sh / s.k_H)
-        self.E_strain = 0.5 * float(w @ (self.K @ w)) + e_springs
-        self.E_pot = self.E_pot0 - float(self.f_g @ w)
+            np.multiply(a, 0.5 * d * d, out=vm)
+            vm += self.u
+        SX = self._SX
+        np.dot(self.S, self.X, out=SX)
+        np.multiply(SX, self.X, out=SX)
+        np.dot(self.R, SX, out=self._e5)
+        e_rod, e_kin, e_ram, fgw, mom = self._e5.tolist()
+        inv_d2 = 1.0 / (d * d)
+        self.E_ram_kin = e_ram * inv_d2
+        self.E_kin = e_kin * inv_d2
+        self.v_ram = mom / (d * self.m_ram)
+        self.E_strain = e_rod + 0.5 * (p_ra * p_ra / s.k_A + f * f / s.k_A + p_sh * p_sh / s.k_H)
+        self.E_pot = self.E_pot0 - fgw
         if self.F_prev is None:
             self.W_follower = self.W
         else:
