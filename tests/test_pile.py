@@ -455,3 +455,35 @@ def test_hammer_lateral_inertia_rides_on_the_top() -> None:
     lo = np.sqrt(gen_eig(loaded.model.M_lat, loaded.model.K_lat)[:3])
     hi = np.sqrt(gen_eig(bare.model.M_lat, bare.model.K_lat)[:3])
     assert np.all(lo < hi)
+
+
+def test_time_integration_converges_to_the_ode_solution() -> None:
+    # the same matrices integrated by an adaptive high-order ODE solver: the central-difference
+    # response (damping on) converges at second order in h
+    from scipy.integrate import solve_ivp
+
+    T, F0, t_end = 2e-3, 1e6, 6e-3
+    force = lambda t: F0 * math.sin(math.pi * t / T) ** 2 if t < T else 0.0  # noqa: E731
+    kw = dict(g=0.0, static_init=False)
+    M, C, K = (a.toarray() for a in built(**kw).model.axial_matrices())
+    n = M.shape[0]
+    Minv = np.linalg.inv(M)
+
+    def rhs(t: float, y: np.ndarray) -> np.ndarray:
+        f = np.zeros(n)
+        f[0] = force(t)
+        return np.concatenate([y[n:], Minv @ (f - K @ y[:n] - C @ y[n:])])
+
+    ref = solve_ivp(rhs, (0, t_end), np.zeros(2 * n), method="DOP853", rtol=1e-10, atol=1e-14, dense_output=True)
+    err = []
+    for h in (2e-5, 1e-5):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            res = run_isolated(Pile(**kw), step=h, stop_time=t_end, inputs={"F_head": force},
+                               record=["dut.w_head", "dut.v_head"], progress=False)
+        y = ref.sol(res.time)
+        scale_w, scale_v = np.max(np.abs(y[0])), np.max(np.abs(y[n]))
+        err.append((np.max(np.abs(res["dut.w_head"] - y[0])) / scale_w, np.max(np.abs(res["dut.v_head"] - y[n])) / scale_v))
+    (ew1, ev1), (ew2, ev2) = err
+    assert ew1 < 5e-4 and ev1 < 5e-3
+    assert ew1 / ew2 == pytest.approx(4.0, rel=0.25) and ev1 / ev2 == pytest.approx(4.0, rel=0.25)
