@@ -496,9 +496,9 @@ class FMUComponent(Component):
             # loggingOn must be true: some FMUs (pythonfmu's) drop even their Fatal messages
             # otherwise (and send them without a category, so categories cannot be narrowed);
             # _on_log filters by level instead
-            self._call("fmi2Instantiate", slave.instantiate, False, cb, True)
+            self._call("fmi2Instantiate", lambda: slave.instantiate(visible=False, callbacks=cb, loggingOn=True))
             self._handle = slave.component
-            self._call("fmi2SetupExperiment", slave.setupExperiment, None, float(start_time))
+            self._call("fmi2SetupExperiment", lambda: slave.setupExperiment(startTime=float(start_time)))
             self._apply_overrides()
             self._call("fmi2EnterInitializationMode", slave.enterInitializationMode)
         else:
@@ -511,10 +511,11 @@ class FMUComponent(Component):
                 self._on_log(status, category.decode("utf-8", "replace") if category else "",
                              message.decode("utf-8", "replace") if message else "")
 
-            self._call("fmi3InstantiateCoSimulation", slave.instantiate, False, True, on_log)
+            self._call("fmi3InstantiateCoSimulation",
+                       lambda: slave.instantiate(visible=False, loggingOn=True, logMessage=on_log))
             self._handle = slave.component
             self._apply_overrides()
-            self._call("fmi3EnterInitializationMode", slave.enterInitializationMode, None, float(start_time))
+            self._call("fmi3EnterInitializationMode", lambda: slave.enterInitializationMode(startTime=float(start_time)))
         self._initialised = False
         self._failed = False
 

@@ -372,3 +372,12 @@ def test_host_copy_of_project_preferred_when_importable(fmus: dict, tmp_path: Pa
     assert proc.returncode == 0, proc.stderr
     cosim_file, components_file = json.loads(proc.stdout.strip().splitlines()[-1])
     assert cosim_file.startswith(repo) and components_file.startswith(repo)
+
+
+def test_fmi3_native_parameter_error_surfaces_with_fmu_log(fmus: dict) -> None:
+    comp = FMUComponent(fmus["mass", 3], {"m": -1.0})
+    with pytest.raises(ComponentError) as info:
+        comp.setup(0.0)
+    assert "fmi3EnterInitializationMode" in info.value.message
+    assert any("parameter 'm' = -1.0 kg is invalid" in line for line in info.value.log)
+    comp.terminate()

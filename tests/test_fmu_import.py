@@ -146,3 +146,23 @@ def test_same_fmu_component_runs_twice(c_fmu: Path, native: dict[str, np.ndarray
     first = run(system)
     second = run(system)
     assert max_rel_diff(first, native) <= 1e-12 and max_rel_diff(second, native) <= 1e-12
+
+
+def test_discard_is_component_error_through_the_master(c_fmu: Path) -> None:
+    spring = FMUComponent(c_fmu, {**SPRING, "discard_stretch": 0.09})
+    with pytest.raises(ComponentError) as info:
+        oscillator(spring=spring).run(STOP, STEP, record=["b.x"], progress=False)
+    err = info.value
+    assert err.component == "spring" and err.time is not None
+    assert "fmi2DoStep failed with status Discard" in str(err)
+    assert any("above discard_stretch = 0.09 m" in line for line in err.log)
+    # the run up to the failure is kept: b starts at x = 0.1 > 0.09, so the very first step fails
+    assert err.result is not None and err.result.metadata["status"] == "failed"
+
+
+def test_setup_error_through_the_master_names_fmu_function_and_cause(c_fmu: Path) -> None:
+    with pytest.raises(ComponentError) as info:
+        oscillator(spring=FMUComponent(c_fmu, {"k": -2.0})).run(STOP, STEP, progress=False)
+    text = str(info.value)
+    assert "'spring'" in text and "CSpringDamper.fmu" in text and "fmi2EnterInitializationMode" in text
+    assert "stiffness k = -2 N/m is invalid" in text
