@@ -31,3 +31,27 @@ class WeightedIntegrator(Component):
 
     def do_step(self, t: float, h: float) -> None:
         self.s[...] = self.s + h * (self.w * self.u)
+
+
+@component
+class Counter(Component):
+    """Integer and Boolean ports: counts the steps taken while ``enable`` is set."""
+
+    description = "Counts enabled steps; flags when the count reaches n_max"
+
+    n_max: int = parameter(5, description="count at which `full` is set", type="Integer")
+    enable: bool = input_port(True, description="count while true", type="Boolean")
+    gain: float = input_port(1.0, unit="1", description="scales the Real output")
+    count: int = output_port(0, description="enabled steps so far", type="Integer")
+    full: bool = output_port(False, description="count >= n_max", type="Boolean")
+    scaled: float = output_port(0.0, unit="1", description="gain * count", depends_on=("gain",))
+    active: bool = output_port(False, description="enable and not full", type="Boolean", depends_on=("enable",))
+
+    def evaluate(self) -> None:
+        self.scaled = self.gain * self.count
+        self.active = bool(self.enable) and not self.full
+
+    def do_step(self, t: float, h: float) -> None:
+        if self.enable:
+            self.count += 1
+        self.full = self.count >= self.n_max

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from fmu_array_component import WeightedIntegrator
+from fmu_array_component import Counter, WeightedIntegrator
 from fmu_helpers import MASS_B, SPRING, build_libcosim_host, max_rel_diff, oscillator, python_host_env, run
 
 from components.oscillator import Mass, SpringDamper, TwoMassOscillator
@@ -42,6 +42,7 @@ def fmus(tmp_path_factory: pytest.TempPathFactory) -> dict[tuple[str, int], Path
         out["spring", v] = export_fmu(SpringDamper, d / f"spring_fmi{v}.fmu", v, SPRING)
         out["osc", v] = export_fmu(TwoMassOscillator(**OSC), d / f"osc_fmi{v}.fmu", v)
         out["array", v] = export_fmu(WeightedIntegrator(g=1.5), d / f"array_fmi{v}.fmu", v)
+        out["counter", v] = export_fmu(Counter(n_max=7), d / f"counter_fmi{v}.fmu", v)
     return out
 
 
@@ -56,7 +57,7 @@ def native_osc() -> dict[str, np.ndarray]:
     return {p: np.asarray(r[f"dut.{p}"]) for p in ("x_a", "x_b", "v_a", "v_b", "E_spring")}
 
 
-KINDS = ["mass_b", "mass", "spring", "osc", "array"]
+KINDS = ["mass_b", "mass", "spring", "osc", "array", "counter"]
 
 
 @pytest.mark.parametrize("version", VERSIONS)
@@ -68,7 +69,7 @@ def test_exported_fmu_passes_fmpy_validation(fmus: dict, kind: str, version: int
 
 
 NATIVE = {"mass_b": Mass(**MASS_B), "mass": Mass(m=2.0, x0=0.5, v0=-1.0), "spring": SpringDamper(**SPRING),
-          "osc": TwoMassOscillator(**OSC), "array": WeightedIntegrator(g=1.5)}
+          "osc": TwoMassOscillator(**OSC), "array": WeightedIntegrator(g=1.5), "counter": Counter(n_max=7)}
 
 
 @pytest.mark.parametrize("version", VERSIONS)
@@ -381,3 +382,16 @@ def test_fmi3_native_parameter_error_surfaces_with_fmu_log(fmus: dict) -> None:
     assert "fmi3EnterInitializationMode" in info.value.message
     assert any("parameter 'm' = -1.0 kg is invalid" in line for line in info.value.log)
     comp.terminate()
+
+
+@pytest.mark.parametrize("version", VERSIONS)
+def test_integer_and_boolean_ports_reproduce_native(fmus: dict, version: int) -> None:
+    rec = ["dut.count", "dut.full", "dut.scaled", "dut.active"]
+    inputs = {"enable": lambda t: int(round(t * 10)) % 3 != 0, "gain": lambda t: 0.5 + t}
+    ref = run_isolated(Counter(n_max=7), step=0.1, stop_time=3.0, inputs=inputs, record=rec, progress=False)
+    got = run_isolated(FMUComponent(fmus["counter", version]), step=0.1, stop_time=3.0, inputs=inputs, record=rec,
+                       progress=False)
+    for name in rec:
+        assert got[name].dtype == ref[name].dtype and np.array_equal(got[name], ref[name]), name
+    # 30 steps, enabled on the 20 whose index n is not a multiple of 3
+    assert got["dut.count"][-1] == 20 and bool(got["dut.full"][-1]) is True
