@@ -25,6 +25,18 @@ Initialisation: :meth:`Pile.initialise` solves the static equilibrium ``K w = f`
 current inputs (gravity, ``F_head``, ``Q_head``, ``q_sleeve``; soil springs and tip hold the
 pile) so nothing moves until the blow arrives.  Without soil support (``soil_G = 0``) the
 static problem is singular and the pile starts undeformed at rest instead.
+
+Coupling to the hammer (single-blow scenario)
+    Add the pile before the hammer and connect ``hammer.F_head/Q_head_x/Q_head_y`` to the
+    pile's inputs and ``pile.w_head/v_head`` back to the hammer; the hammer's static
+    ``F_head`` after setup is then what the pile settles under.  The hammer's lateral
+    inertia rides on the follower top as one rigid body: pass
+    ``hammer_lateral_parameters(hammer.lateral_properties())`` as parameters (the weight of
+    that body across an inclined pile is applied here too, so it must not also be in
+    ``Q_head``).  The step must satisfy both components' ``max_step()``; the pile's is
+    1.08e-4 s at dz = 0.5 m.  An assembled hammer + pile component reproduces the
+    co-simulation by calling :meth:`PileModel.step` with the hammer's forces at t_n and
+    coupling through :meth:`PileModel.head_velocity` and ``model.w[0]``.
 """
 
 from __future__ import annotations

@@ -59,6 +59,16 @@ Time integration
     Start: ``w_0`` (static equilibrium or undeformed), at rest (``v_{-1/2} = 0``).  The
     velocity at ``t_n`` is the second-order explicit estimate ``(3 v_{n-1/2} - v_{n-3/2})/2``,
     so displacement and velocity are state outputs depending on no input.
+
+Verification (tests/test_pile.py)
+    Table 4.1 (pile alone, free top, no tip, Novak at 50 Hz, 40 m): the FDM agrees with the
+    exact frequency equation to < 0.09 % (six modes) and with the thesis's FDM column to
+    < 0.4 %.  At 50 m our FDM still matches the exact equation, but the thesis column is
+    7.7 % / 2.1 % above both for modes 1 / 2; the exact equation reproduces that column
+    only with a 17 % stiffer shaft, so the thesis used a different soil stiffness there.
+    Lateral (Table 4.2 configuration): < 0.35 % against the exact transfer-matrix solution.
+    A few lateral modes near the grid cut-off (> 1.9 kHz at dz = 0.5 m) live in the stiffer
+    follower, are evanescent in the pile and so undamped to round-off; all others decay.
 """
 
 from __future__ import annotations
