@@ -98,7 +98,7 @@ import numpy as np
 
 from cosim.component import Component, component
 from cosim.errors import ParameterError
-from cosim.ports import finite, input_port, non_negative, output_port, parameter, positive
+from cosim.ports import Causality, finite, input_port, non_negative, output_port, parameter, positive
 
 from .rods import RodMesh, RodSection, mesh_rod, solid_circle, stable_step, tube
 
@@ -546,7 +546,7 @@ class HammerModel:
         """Advance t_n -> t_n + h with the follower top ``w_head + s v_head`` (s in [0, h))."""
         n_sub = self.spec.substeps
         dl = h / n_sub
-        if not dl <= self.h_stable:
+        if not dl <= self.h_stable * (1.0 + 1e-12):  # tolerance: h = max_step() passes
             raise ParameterError(
                 f"{self.spec.label}: step h = {h!r} s ({n_sub} internal step(s) of {dl:.6g} s) is above the "
                 f"stable limit {self.h_stable:.6g} s per internal step for dz = {self.spec.dz:g} m, "
@@ -603,6 +603,11 @@ class HammerModel:
         s = self.spec
         L1, L2 = s.L_H
         ha = s.anvil_height
+        if not ha < L2:
+            raise ParameterError(
+                f"{s.label}: parameter 'anvil_height' = {ha!r} m is invalid; expected a value below "
+                f"L_H2 = {L2!r} m (the sleeve H2 must reach past the anvil onto the follower)"
+            )
         z_shoulder = -ha  # the anvil sits between the shoulder and the follower top
         z_top = z_shoulder - L1
         z_bot = z_shoulder + L2
@@ -764,6 +769,16 @@ class Hammer(Component):
     def do_step(self, t: float, h: float) -> None:
         self._model.step(h, self.w_head, self.v_head)
         self._publish_state()
+
+    def get_state(self) -> dict[str, Any]:
+        """The model's state (small: no matrices) and the current port values."""
+        ports = {n: getattr(self, n) for n, p in self.ports.items() if p.causality is not Causality.PARAMETER}
+        return {"model": self._model.get_state(), "ports": ports}
+
+    def set_state(self, state: dict[str, Any]) -> None:
+        self._model.set_state(state["model"])
+        for n, v in state["ports"].items():
+            setattr(self, n, v)
 
     def _publish_state(self) -> None:
         m = self._model
