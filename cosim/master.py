@@ -406,10 +406,16 @@ def run_system(
     for name, comp in comps.items():
         try:
             comp.setup(t0)
+        except ComponentError:
+            raise  # already names the component and carries its log
+        except ParameterError:
+            raise
         except (ValueError, KeyError) as exc:
             raise ParameterError(f"{name}: {exc}") from exc
         except Exception as exc:
-            raise ComponentError(name, f"setup failed: {type(exc).__name__}: {exc}", time=t0) from exc
+            raise ComponentError(
+                name, f"setup failed: {type(exc).__name__}: {exc}", time=t0, log=getattr(exc, "log", ())
+            ) from exc
     for name, comp in comps.items():
         limit = comp.max_step()
         if h * system.rates[name] > limit:
