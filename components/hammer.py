@@ -19,9 +19,12 @@ Physics
   ``v0 = sqrt(2 E_blow / m_ram)`` along its whole length.  Everything else starts at rest
   in static equilibrium under gravity.
 * Second impact (sections 3.2 and 4.3): by default the hydraulics catch the ram once it
-  has left the anvil: after the ram-anvil contact first opens (having been closed), the
-  ram-anvil spring transmits nothing any more; the ram flies on freely (its kinetic energy
-  stays in the hammer's energy).  ``second_impact=True`` lets it bounce freely.
+  has left the anvil: once the ram-anvil contact, having been closed, is open while the ram
+  as a whole (its momentum over its mass) moves slower than the anvil, the ram-anvil spring
+  transmits nothing any more; the ram flies on freely (its kinetic energy stays in the
+  hammer's energy).  The velocity condition keeps a momentary opening of the end node
+  (ringing on coarse meshes while the ram still drives the anvil) from ending the blow.
+  ``second_impact=True`` lets the ram bounce freely.
 * Lateral excitation (eq. 3.10 and the end of 3.2): ``Q = F_head sin(alpha)`` at the
   follower top, in the horizontal direction ``azimuth`` (from x towards y):
   ``Q_head_x = Q cos(azimuth)``, ``Q_head_y = Q sin(azimuth)``, during the *first blow*
@@ -86,6 +89,13 @@ the Rayleigh-Love radial inertia), ``E_strain`` rods plus the three contact spri
 the follower top by F_head (trapezoidal rule over the communication points,
 ``sum (F_n + F_n+1)/2 (w_head,n+1 - w_head,n)``).  With damping absent, energy closes:
 ``E_kin + E_strain + E_pot + W_follower = E_ram_kin(0) + E_strain(0)``.
+
+Cost
+----
+The monitoring needs three more small matrix products on ``X = [w, P, 1, 1, v]``
+(``R (X * (S X))`` gives every energy and the ram momentum at once); numpy call overhead,
+not arithmetic, dominates at this size.  About 14 us per macro step at the default mesh
+(67 degrees of freedom) on the project machine: ``benchmarks/hammer_step.py``.
 """
 
 from __future__ import annotations
@@ -341,7 +351,6 @@ class HammerModel:
             K_closed[j, i] -= k
         K_closed[self.iA, self.iA] += s.k_A
         self.h_stable = stable_step(M, K_closed)  # per internal step
-        self.ram_slice = slice(0, nR)
         self.m_row = M_R.sum(axis=0)  # momentum of the ram = m_row @ v_ram
         # Monitoring in three matrix products on X = [w, P_RA, P_H, F, 1, 1, v]:
         # X * (S X) holds w*(K w), f_g.w, ram momentum and v*(M v); R sums them up.
@@ -632,10 +641,6 @@ class HammerModel:
 
 
 # --------------------------------------------------------------------------- the component
-def _deg(x: float) -> float:
-    return math.radians(x)
-
-
 @component
 class Hammer(Component):
     """IHC S-90-like hydraulic hammer on the follower top (thesis section 3.2).
@@ -675,7 +680,7 @@ class Hammer(Component):
     g: float = parameter(9.81, unit="m/s2", description="gravitational acceleration", validator=non_negative)
     # blow (eq. 3.25) and lateral excitation (eq. 3.10)
     E_blow: float = parameter(24e3, unit="J", description="blow energy (ram kinetic energy at impact)", validator=positive)
-    alpha: float = parameter(_deg(1.0), unit="rad", description="out-of-verticality of the blow, 0-10 deg", validator=_alpha_range)
+    alpha: float = parameter(math.radians(1.0), unit="rad", description="out-of-verticality of the blow, 0-10 deg", validator=_alpha_range)
     azimuth: float = parameter(0.0, unit="rad", description="horizontal direction of the shear, from x to y", validator=finite)
     # numerics
     dz: float = parameter(0.25, unit="m", description="target node spacing of ram and casing", validator=positive)

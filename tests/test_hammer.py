@@ -336,3 +336,50 @@ def test_substeps_agree_with_single_steps():
 def test_alpha_limit_constant():
     assert ALPHA_MAX_DEG == 10.0
     Hammer(alpha=math.radians(10.0))  # the end of the range is valid
+
+
+# ------------------------------------------------------------------------------- assembly
+def test_one_component_assembly_from_the_model_reproduces_the_cosimulation():
+    """Hammer model + dashpot pile stepped inside one component (as a scenario will do with
+    the real pile) reproduces the co-simulated run: the wrapper adds no arithmetic."""
+    from cosim.component import Component, component
+    from cosim.ports import output_port
+
+    from components.hammer import HammerModel
+
+    Z, k = Z_PILE, 1e9
+
+    @component
+    class HammerOnDashpot(Component):
+        F_head: float = output_port(0.0, unit="N")
+        w_head: float = output_port(0.0, unit="m")
+
+        def setup(self, start_time: float = 0.0) -> None:
+            super().setup(start_time)
+            self.m = HammerModel(Hammer().spec())
+            self.w = self.m.F_static / k  # the pile settles first, under the static load
+            self.m.initialise(self.w)
+            self.F_head, self.w_head = self.m.force(self.w), self.w
+
+        def do_step(self, t: float, h: float) -> None:
+            f = self.m.force(self.w)
+            v = (f - k * self.w) / Z
+            self.m.step(h, self.w, v)
+            self.w = self.w + h * v
+            self.F_head, self.w_head = self.m.force(self.w), self.w
+
+    r_co, _ = blow({}, h=1e-6, stop=6e-3, k_pile=k, record=("hammer.F_head", "pile.w_head"))
+    s = System("one")
+    s.add("hp", HammerOnDashpot())
+    r_one = s.run(6e-3, 1e-6, record=["hp.*"])
+    for a, b in (("hammer.F_head", "hp.F_head"), ("pile.w_head", "hp.w_head")):
+        ref = r_co[a]
+        assert np.max(np.abs(r_one[b] - ref)) <= 1e-10 * np.max(np.abs(ref))
+
+
+def test_thesis_section_4_3_ram_leaves_the_anvil_after_about_3_ms():
+    r, _ = blow({}, h=2e-6, stop=5e-3, k_pile=1e9, record=("hammer.contact_ram_anvil",))
+    c = r["hammer.contact_ram_anvil"]
+    t_leave = r.time[np.nonzero(~c[1:])[0][0] + 1]
+    print(f"\nram leaves the anvil at {t_leave * 1e3:.2f} ms (thesis: about 3 ms)")
+    assert 2e-3 < t_leave < 4e-3
