@@ -32,7 +32,7 @@ Physics
   after the ram has made contact with the anvil; from then on Q = 0 (the thesis uncouples
   shear from normal force "as the contact between the anvil and follower is lost").
   Q is taken literally from eq. 3.10 with the total F_head, so at t = 0 it already carries
-  ``F_static sin(alpha)`` (the hammer's weight share, about 0.6 % of the blow's peak).
+  ``F_static sin(alpha)`` (the static load is under 1 % of the blow's peak).
 * The casing's lateral inertia (section 3.2.2) belongs with the pile's lateral beam:
   :meth:`Hammer.lateral_properties` returns a frozen record of the casing sections
   (mass, rotary inertia, EI, z positions) and the masses attached to it (ram sections,
