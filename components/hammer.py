@@ -539,6 +539,16 @@ class HammerModel:
         return float(self.y[self.iA])
 
     @property
+    def d_ram_anvil(self) -> float:
+        """Ram bottom minus anvil displacement (m): > 0 compresses the ram-anvil spring."""
+        return float(self.y[self.iR] - self.y[self.iA])
+
+    @property
+    def d_casing_anvil(self) -> float:
+        """Casing shoulder minus anvil displacement (m): > 0 compresses the shoulder spring."""
+        return float(self.y[self.iS] - self.y[self.iA])
+
+    @property
     def contact_ra(self) -> bool:
         d = self.y[self.iR] - self.y[self.iA]
         return bool(d > 0.0 and not self.ram_released)
@@ -696,6 +706,8 @@ class Hammer(Component):
     Q_head_y: float = output_port(0.0, unit="N", description="lateral shear on the follower top, y", depends_on=("w_head",))
     v_ram: float = output_port(0.0, unit="m/s", description="ram mean velocity (momentum / mass)", depends_on=("w_head",))
     w_anvil: float = output_port(0.0, unit="m", description="anvil displacement (z down)")
+    d_ram_anvil: float = output_port(0.0, unit="m", description="ram bottom minus anvil displacement (> 0: in contact)")
+    d_casing_anvil: float = output_port(0.0, unit="m", description="casing shoulder minus anvil displacement (> 0: in contact)")
     contact_ram_anvil: bool = output_port(False, description="ram-anvil spring in compression")
     contact_anvil_follower: bool = output_port(False, description="anvil-follower spring in compression", depends_on=("w_head",))
     contact_casing_anvil: bool = output_port(False, description="casing shoulder-anvil spring in compression")
@@ -788,6 +800,8 @@ class Hammer(Component):
     def _publish_state(self) -> None:
         m = self._model
         self.w_anvil = m.w_anvil
+        self.d_ram_anvil = m.d_ram_anvil
+        self.d_casing_anvil = m.d_casing_anvil
         self.contact_ram_anvil = m.contact_ra
         self.contact_casing_anvil = m.contact_sh
         self.first_blow = not m.blow_over

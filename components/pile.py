@@ -189,6 +189,7 @@ class Pile(Component):
     w_field: np.ndarray = output_port(0.0, unit="m", description="axial displacement of all nodes", shape=lambda self: (_n_nodes(self),))
     u_field_x: np.ndarray = output_port(0.0, unit="m", description="x displacement of all nodes", shape=lambda self: (_n_nodes(self),))
     u_field_y: np.ndarray = output_port(0.0, unit="m", description="y displacement of all nodes", shape=lambda self: (_n_nodes(self),))
+    e_strain_axial: np.ndarray = output_port(0.0, unit="J/m", description="axial strain energy per metre of each element (Fig. 4.4)", shape=lambda self: (_n_nodes(self) - 1,))
     z_nodes: np.ndarray = output_port(0.0, unit="m", description="z of all nodes below the follower top (constant)", shape=lambda self: (_n_nodes(self),))
 
     # ---------------------------------------------------------------- spec
@@ -283,6 +284,7 @@ class Pile(Component):
         self.W_Q_head = m.W_Q_head
         self.W_sleeve = m.W_sleeve
         self.w_field = w
+        self.e_strain_axial = m.strain_energy_density()
         self.u_field_x = u[:, 0]
         self.u_field_y = u[:, 1]
 

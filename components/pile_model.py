@@ -577,6 +577,11 @@ class PileModel:
         e = np.asarray(element)
         return -self.EA_e[e] * (self.w[e + 1] - self.w[e]) / self.dz
 
+    def strain_energy_density(self) -> np.ndarray:
+        """Axial strain energy per metre of each element, ``EA/2 (dw/dz)^2`` (J/m, Fig. 4.4)."""
+        eps = np.diff(self.w) / self.dz
+        return 0.5 * self.EA_e * eps * eps
+
     def head_normal_force(self) -> float:
         """Normal force in the first pile element below the follower joint (compression positive)."""
         e = min(self.i_pile_head, self.n_nodes - 2)

@@ -383,3 +383,14 @@ def test_thesis_section_4_3_ram_leaves_the_anvil_after_about_3_ms():
     t_leave = r.time[np.nonzero(~c[1:])[0][0] + 1]
     print(f"\nram leaves the anvil at {t_leave * 1e3:.2f} ms (thesis: about 3 ms)")
     assert 2e-3 < t_leave < 4e-3
+
+
+def test_relative_displacements_at_rest() -> None:
+    """At t = 0 the ram just touches the anvil and the casing hangs on its shoulder spring."""
+    h = Hammer()
+    h.setup(0.0)
+    h.initialise()
+    m = h.model
+    assert h.d_ram_anvil == pytest.approx(0.0, abs=1e-15)
+    assert h.d_casing_anvil * h.k_H == pytest.approx(m.m_casing * h.g, rel=1e-9)
+    assert h.ports["d_casing_anvil"].unit == "m" and h.ports["d_casing_anvil"].depends_on == ()

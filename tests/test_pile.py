@@ -487,3 +487,17 @@ def test_time_integration_converges_to_the_ode_solution() -> None:
     (ew1, ev1), (ew2, ev2) = err
     assert ew1 < 5e-4 and ev1 < 5e-3
     assert ew1 / ew2 == pytest.approx(4.0, rel=0.25) and ev1 / ev2 == pytest.approx(4.0, rel=0.25)
+
+
+def test_strain_energy_density_integrates_to_the_rod_strain_energy() -> None:
+    """Fig. 4.4's field: sum of EA/2 (dw/dz)^2 dz over the elements is w.K_rod.w / 2."""
+    p = Pile()
+    p.setup(0.0)
+    p.F_head = 5e6
+    p.initialise()  # statically compressed: a smooth, non-trivial strain field
+    m = p.model
+    e = p.e_strain_axial
+    assert e.shape == (m.n_nodes - 1,) and np.all(e >= 0) and e.max() > 0
+    rod = 0.5 * float(m.w @ (m.K_ax_structure @ m.w))
+    assert float(e.sum() * m.dz) == pytest.approx(rod, rel=1e-12)
+    assert p.ports["e_strain_axial"].unit == "J/m"
