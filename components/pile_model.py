@@ -83,6 +83,8 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from cosim.ports import finite, non_negative, positive
+
 from .soil import SoilProfile
 
 __all__ = [
@@ -99,27 +101,12 @@ INCH = 0.0254
 _DENSE_LIMIT = 700  # below this many nodes a dense inverse is faster than a sparse solve
 
 
-def _pos(inst: object, att: attrs.Attribute, v: float) -> None:
-    if not (math.isfinite(v) and v > 0):
-        raise ValueError(f"{type(inst).__name__}: {att.name} = {v!r} is invalid; expected a finite value > 0")
-
-
-def _nonneg(inst: object, att: attrs.Attribute, v: float) -> None:
-    if not (math.isfinite(v) and v >= 0):
-        raise ValueError(f"{type(inst).__name__}: {att.name} = {v!r} is invalid; expected a finite value >= 0")
-
-
-def _fin(inst: object, att: attrs.Attribute, v: float) -> None:
-    if not math.isfinite(v):
-        raise ValueError(f"{type(inst).__name__}: {att.name} = {v!r} is invalid; expected a finite number")
-
-
 @attrs.frozen
 class TubeSection:
     """Circular hollow section: outer diameter and wall thickness (m)."""
 
-    outer_diameter: float = attrs.field(validator=_pos)
-    wall_thickness: float = attrs.field(validator=_pos)
+    outer_diameter: float = attrs.field(validator=positive)
+    wall_thickness: float = attrs.field(validator=positive)
 
     def __attrs_post_init__(self) -> None:
         if self.wall_thickness > self.outer_diameter / 2:
@@ -154,12 +141,12 @@ class TubeSection:
 class PileGeometry:
     """Follower on top of the pile, the penetration and the grid step ``dz`` (all m)."""
 
-    pile_length: float = attrs.field(default=55.0, validator=_pos)
+    pile_length: float = attrs.field(default=55.0, validator=positive)
     pile: TubeSection = TubeSection(36 * INCH, 1 * INCH)
-    follower_length: float = attrs.field(default=8.0, validator=_nonneg)
+    follower_length: float = attrs.field(default=8.0, validator=non_negative)
     follower: TubeSection = TubeSection(36 * INCH, 2 * INCH)
-    penetration: float = attrs.field(default=40.0, validator=_fin)
-    dz: float = attrs.field(default=0.5, validator=_pos)
+    penetration: float = attrs.field(default=40.0, validator=finite)
+    dz: float = attrs.field(default=0.5, validator=positive)
 
     def __attrs_post_init__(self) -> None:
         if not (0.0 < self.penetration < self.pile_length):
@@ -200,10 +187,10 @@ class PileGeometry:
 class WaterSpec:
     """Still water around the pile above the mudline (GUIDE item 5)."""
 
-    depth: float = attrs.field(default=136.0, validator=_nonneg)
-    rho: float = attrs.field(default=1025.0, validator=_nonneg)
-    C_a: float = attrs.field(default=1.0, validator=_nonneg)
-    internal_factor: float = attrs.field(default=1.0, validator=_nonneg)
+    depth: float = attrs.field(default=136.0, validator=non_negative)
+    rho: float = attrs.field(default=1025.0, validator=non_negative)
+    C_a: float = attrs.field(default=1.0, validator=non_negative)
+    internal_factor: float = attrs.field(default=1.0, validator=non_negative)
     buoyancy: bool = True
 
 
@@ -211,9 +198,9 @@ class WaterSpec:
 class HammerInertia:
     """Rigid hammer casing on the follower top, for the lateral motion only."""
 
-    mass: float = attrs.field(default=0.0, validator=_nonneg)
-    inertia: float = attrs.field(default=0.0, validator=_nonneg)  # about its CoG, horizontal axis
-    cog_height: float = attrs.field(default=0.0, validator=_fin)  # CoG above the follower top (< 0: below)
+    mass: float = attrs.field(default=0.0, validator=non_negative)
+    inertia: float = attrs.field(default=0.0, validator=non_negative)  # about its CoG, horizontal axis
+    cog_height: float = attrs.field(default=0.0, validator=finite)  # CoG above the follower top (< 0: below)
 
 
 @attrs.frozen
@@ -224,18 +211,18 @@ class PileSpec:
     soil: SoilProfile = SoilProfile()
     water: WaterSpec = WaterSpec()
     hammer: HammerInertia = HammerInertia()
-    E: float = attrs.field(default=2.1e11, validator=_pos)
-    rho: float = attrs.field(default=7800.0, validator=_pos)
-    nu: float = attrs.field(default=0.29, validator=_nonneg)
-    g: float = attrs.field(default=9.81, validator=_nonneg)
-    inclination_deg: float = attrs.field(default=0.0, validator=_fin)
-    azimuth_deg: float = attrs.field(default=0.0, validator=_fin)
+    E: float = attrs.field(default=2.1e11, validator=positive)
+    rho: float = attrs.field(default=7800.0, validator=positive)
+    nu: float = attrs.field(default=0.29, validator=non_negative)
+    g: float = attrs.field(default=9.81, validator=non_negative)
+    inclination_deg: float = attrs.field(default=0.0, validator=finite)
+    azimuth_deg: float = attrs.field(default=0.0, validator=finite)
     rotary_inertia: bool = True
     shaft_damping: bool = True
     tip: bool = True
     tip_plugged: bool = False
-    sleeve_height: float = attrs.field(default=1.5, validator=_pos)
-    sleeve_top_above_mudline: float = attrs.field(default=3.0, validator=_fin)
+    sleeve_height: float = attrs.field(default=1.5, validator=positive)
+    sleeve_top_above_mudline: float = attrs.field(default=3.0, validator=finite)
     gauge_depths: tuple[float, ...] = attrs.field(default=(1.0, 10.0, 20.0), converter=lambda v: tuple(float(x) for x in np.ravel(v)))
 
     def __attrs_post_init__(self) -> None:

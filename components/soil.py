@@ -28,6 +28,8 @@ import numpy as np
 from numpy.typing import ArrayLike
 from scipy import special
 
+from cosim.ports import in_range, non_negative, positive
+
 __all__ = [
     "dimensionless_frequency",
     "novak_vertical",
@@ -120,21 +122,6 @@ def tip_disk(G: float, rho_s: float, nu: float, r0: float) -> tuple[float, float
     return 4.0 * G * r0 / (1.0 - nu), 3.4 * r0 * r0 * math.sqrt(G * rho_s) / (1.0 - nu)
 
 
-def _positive(inst: object, att: attrs.Attribute, v: float) -> None:
-    if not (math.isfinite(v) and v > 0):
-        raise ValueError(f"SoilProfile: {att.name} = {v!r} is invalid; expected a finite value > 0")
-
-
-def _non_negative(inst: object, att: attrs.Attribute, v: float) -> None:
-    if not (math.isfinite(v) and v >= 0):
-        raise ValueError(f"SoilProfile: {att.name} = {v!r} is invalid; expected a finite value >= 0")
-
-
-def _poisson(inst: object, att: attrs.Attribute, v: float) -> None:
-    if not (math.isfinite(v) and 0 <= v < 0.5):
-        raise ValueError(f"SoilProfile: {att.name} = {v!r} is invalid; expected 0 <= nu < 0.5")
-
-
 @attrs.frozen
 class SoilProfile:
     """Homogeneous soil around the pile, linearised at ``frequency`` (Hz).
@@ -144,12 +131,12 @@ class SoilProfile:
     GUIDE item 1), so a mistyped modulus is caught rather than simulated.
     """
 
-    G: float = attrs.field(default=5.769e6, validator=_non_negative)
-    rho: float = attrs.field(default=1800.0, validator=_positive)
-    nu: float = attrs.field(default=0.30, validator=_poisson)
-    V_s: float = attrs.field(default=56.6, validator=_positive)
-    frequency: float = attrs.field(default=50.0, validator=_positive)
-    rel_tol: float = attrs.field(default=0.01, validator=_positive)
+    G: float = attrs.field(default=5.769e6, validator=non_negative)
+    rho: float = attrs.field(default=1800.0, validator=positive)
+    nu: float = attrs.field(default=0.30, validator=in_range(0.0, 0.5, high_open=True))
+    V_s: float = attrs.field(default=56.6, validator=positive)
+    frequency: float = attrs.field(default=50.0, validator=positive)
+    rel_tol: float = attrs.field(default=0.01, validator=positive)
 
     def __attrs_post_init__(self) -> None:
         if self.G > 0:

@@ -88,7 +88,7 @@ def test_soil_profile_defaults_consistent_and_checks() -> None:
     assert s.G == pytest.approx(s.rho * s.V_s**2, rel=1e-3)  # GUIDE item 1: 5.769 MPa, not 5,769 Pa
     with pytest.raises(ValueError, match="inconsistent"):
         SoilProfile(G=5769.0)
-    with pytest.raises(ValueError, match="G = -1"):
+    with pytest.raises(ValueError, match=r"SoilProfile: parameter 'G' = -1.0 is invalid; expected a finite value >= 0"):
         SoilProfile(G=-1.0)
     with pytest.raises(ValueError, match="nu"):
         SoilProfile(nu=0.5)
