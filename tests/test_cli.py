@@ -55,3 +55,23 @@ def test_inspect_native_component(capsys):
 def test_list_shows_scenarios(capsys):
     assert main(["list"]) == 0
     assert "two_mass" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("fmi", ["2", "3"])
+def test_export_then_inspect_the_fmu(tmp_path, capsys, fmi):
+    fmu = tmp_path / f"spring{fmi}.fmu"
+    assert main(["export", "components.oscillator:SpringDamper", "-o", str(fmu), "--fmi", fmi, "-p", "k=42.0"]) == 0
+    assert f"FMI {fmi}.0" in capsys.readouterr().out
+    assert main(["inspect", str(fmu)]) == 0
+    text = capsys.readouterr().out
+    k_line = next(l for l in text.splitlines() if l.startswith("k "))
+    assert "parameter" in k_line and "N/m" in k_line and "42" in k_line
+    f_line = next(l for l in text.splitlines() if l.startswith("F_a"))
+    assert "output" in f_line and "x_a,x_b,v_a,v_b" in f_line
+
+
+def test_export_reports_a_bad_target(capsys):
+    with pytest.raises(SystemExit, match="module:Class"):
+        main(["export", "components.oscillator.Mass", "-o", "x.fmu"])
+    with pytest.raises(SystemExit, match="has no 'Mas'"):
+        main(["export", "components.oscillator:Mas", "-o", "x.fmu"])
