@@ -379,7 +379,11 @@ def _prefer_host(pkg):
     saved = sys.path[:]
     sys.path[:] = [p for p in sys.path if os.path.abspath(p or os.curdir) != _RES]
     try:
-        if importlib.util.find_spec(pkg) is not None:
+        try:
+            found = importlib.util.find_spec(pkg) is not None
+        except ImportError:  # a finder that refuses the host's copy: use the bundled one
+            found = False
+        if found:
             importlib.import_module(pkg)
     finally:
         sys.path[:] = saved

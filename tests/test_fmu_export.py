@@ -253,14 +253,31 @@ def test_non_python_libcosim_host_reproduces_native(fmus: dict, native_osc: dict
 
 
 _ISOLATED = r"""
-import importlib.util, json, sys
-# cut every route to the project: the editable-install finder, path entries into the repo
-sys.meta_path[:] = [f for f in sys.meta_path if "editable" not in getattr(f, "__module__", "") + repr(f)]
-sys.path_hooks[:] = [h for h in sys.path_hooks if "editable" not in repr(h)]
-sys.path[:] = [p for p in sys.path if p and not p.startswith(REPO)]
-sys.path_importer_cache.clear()
+import importlib.abc, importlib.machinery, importlib.util, json, sys
+
+
+class ProjectOnlyFromFMU(importlib.abc.MetaPathFinder):
+    # The project may be installed in this Python (editable or not): refuse every copy of
+    # cosim/components except one found on a path entry inside an FMU's resources folder.
+    def find_spec(self, name, path=None, target=None):
+        if name.split(".")[0] not in ("cosim", "components"):
+            return None
+        if path is None:
+            path = [p for p in sys.path if "/resources" in p.replace("\\", "/")]
+        spec = importlib.machinery.PathFinder.find_spec(name, path, target)
+        if spec is None:
+            raise ModuleNotFoundError(f"No module named {name!r} (blocked outside FMU resources)", name=name)
+        return spec
+
+
+sys.meta_path.insert(0, ProjectOnlyFromFMU())
 for mod in ("cosim", "components"):
-    assert importlib.util.find_spec(mod) is None, mod + " importable before loading the FMU"
+    try:
+        importlib.import_module(mod)
+    except ModuleNotFoundError:
+        pass
+    else:
+        raise AssertionError(mod + " importable before loading the FMU")
 from fmpy import simulate_fmu
 res = simulate_fmu(FMU, stop_time=STOP, step_size=H, output_interval=H,
                    output=["x_a", "x_b", "v_a", "v_b", "E_spring"])
@@ -272,7 +289,7 @@ print(json.dumps({"cosim": sys.modules["cosim"].__file__, "components": sys.modu
 @pytest.mark.parametrize("version", VERSIONS)
 def test_runs_where_the_project_is_not_importable(fmus: dict, native_osc: dict, version: int, tmp_path: Path) -> None:
     repo = str(Path(__file__).resolve().parent.parent)
-    code = (f"REPO = {repo!r}\nFMU = {str(fmus['osc', version])!r}\nSTOP = {N * H!r}\nH = {H!r}\n" + _ISOLATED)
+    code = (f"FMU = {str(fmus['osc', version])!r}\nSTOP = {N * H!r}\nH = {H!r}\n" + _ISOLATED)
     proc = subprocess.run([sys.executable, "-I", "-c", code], capture_output=True, text=True, cwd=tmp_path, timeout=120)
     assert proc.returncode == 0, proc.stderr
     out = json.loads(proc.stdout.strip().splitlines()[-1])
@@ -362,8 +379,8 @@ def test_export_leaves_sys_path_alone(tmp_path: Path) -> None:
 
 
 def test_host_copy_of_project_preferred_when_importable(fmus: dict, tmp_path: Path) -> None:
-    # a fresh Python that CAN import the project, loading the FMU before importing it itself
-    repo = str(Path(__file__).resolve().parent.parent)
+    # a fresh Python that CAN import the project (editable or installed), loading the FMU
+    # before importing the project itself
     code = (
         "import sys, json\nfrom fmpy import simulate_fmu\n"
         f"simulate_fmu({str(fmus['osc', 2])!r}, stop_time=0.05, step_size=0.01)\n"
@@ -372,7 +389,11 @@ def test_host_copy_of_project_preferred_when_importable(fmus: dict, tmp_path: Pa
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path, timeout=120)
     assert proc.returncode == 0, proc.stderr
     cosim_file, components_file = json.loads(proc.stdout.strip().splitlines()[-1])
-    assert cosim_file.startswith(repo) and components_file.startswith(repo)
+    for path in (cosim_file, components_file):
+        assert "/resources/" not in path.replace("\\", "/")  # the host's copy, not the bundled one
+    probe = subprocess.run([sys.executable, "-c", "import cosim, components; print(cosim.__file__)"],
+                           capture_output=True, text=True, cwd=tmp_path, timeout=60)
+    assert cosim_file == probe.stdout.strip()
 
 
 def test_fmi3_native_parameter_error_surfaces_with_fmu_log(fmus: dict) -> None:
