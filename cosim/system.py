@@ -258,8 +258,9 @@ class System:
                         f"{comp}.{port}[{i}]: driven more than once (by {', '.join(str(c.source) for c in cs)}); "
                         "keep one connection"
                     )
-        if not problems:
-            problems.extend(self._loop_problems(ports))
+        # loops among the connections that are otherwise sound, so they are listed too
+        sound = [c for uses in driven.values() for _, c in uses]
+        problems.extend(self._loop_problems(ports, sound))
         if problems:
             raise WiringError(problems)
         unconnected = []
@@ -276,7 +277,9 @@ class System:
             notes.append("unconnected inputs keep their start values: " + ", ".join(unconnected))
         return notes
 
-    def port_graph(self, ports: dict[str, dict[str, Port]] | None = None) -> nx.DiGraph:
+    def port_graph(
+        self, ports: dict[str, dict[str, Port]] | None = None, connections: Sequence[Connection] | None = None
+    ) -> nx.DiGraph:
         """Graph of output->input connections and input->output direct feedthrough."""
         ports = ports or {name: comp.ports for name, comp in self.components.items()}
         g = nx.DiGraph()
@@ -290,12 +293,12 @@ class System:
                         g.add_edge(("in", comp, d), ("out", comp, name))
                 elif p.causality is Causality.INPUT:
                     g.add_node(("in", comp, name))
-        for conn in self.connections:
+        for conn in self.connections if connections is None else connections:
             g.add_edge(("out", conn.source.component, conn.source.port), ("in", conn.target.component, conn.target.port))
         return g
 
-    def _loop_problems(self, ports: dict[str, dict[str, Port]]) -> list[str]:
-        g = self.port_graph(ports)
+    def _loop_problems(self, ports: dict[str, dict[str, Port]], connections: Sequence[Connection]) -> list[str]:
+        g = self.port_graph(ports, connections)
         problems = []
         for scc in nx.strongly_connected_components(g):
             if len(scc) < 2:

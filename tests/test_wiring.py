@@ -155,3 +155,15 @@ def test_graph_edges_carry_port_pairs():
     assert s.graph.edges["a", "spring"]["connections"] == [("x", "x_a"), ("v", "v_a")]
     assert s.graph.edges["spring", "a"]["connections"] == [("F_a", "F")]
     assert s.graph.nodes["a"]["component"] is s["a"]
+
+
+def test_loop_is_listed_together_with_other_problems():
+    s = System()
+    s.add("g1", Gain())
+    s.add("g2", Gain())
+    s.connect("g1.y", "g2.u")
+    s.connect("g2.y", "g1.u")
+    s.connect("g3.y", "g1.u")  # unknown component, and g1.u would be driven twice
+    probs = problems(s)
+    assert any("algebraic loop" in p for p in probs)
+    assert any("no component 'g3'" in p for p in probs)
