@@ -130,19 +130,19 @@ class TwoMassOscillator(Component):
 
     description = "Two masses and a spring-damper in one component (reference for coupling)"
 
-    m_a: float = parameter(1.0, unit="kg", validator=positive)
-    m_b: float = parameter(1.0, unit="kg", validator=positive)
-    k: float = parameter(1.0, unit="N/m", validator=positive)
-    c: float = parameter(0.0, unit="N.s/m", validator=non_negative)
-    x_a0: float = parameter(0.0, unit="m", validator=finite)
-    x_b0: float = parameter(0.0, unit="m", validator=finite)
-    v_a0: float = parameter(0.0, unit="m/s", validator=finite)
-    v_b0: float = parameter(0.0, unit="m/s", validator=finite)
-    x_a: float = output_port(0.0, unit="m")
-    x_b: float = output_port(0.0, unit="m")
-    v_a: float = output_port(0.0, unit="m/s")
-    v_b: float = output_port(0.0, unit="m/s")
-    E_spring: float = output_port(0.0, unit="J")
+    m_a: float = parameter(1.0, unit="kg", description="mass A", validator=positive)
+    m_b: float = parameter(1.0, unit="kg", description="mass B", validator=positive)
+    k: float = parameter(1.0, unit="N/m", description="stiffness", validator=positive)
+    c: float = parameter(0.0, unit="N.s/m", description="damping coefficient", validator=non_negative)
+    x_a0: float = parameter(0.0, unit="m", description="initial position of A", validator=finite)
+    x_b0: float = parameter(0.0, unit="m", description="initial position of B", validator=finite)
+    v_a0: float = parameter(0.0, unit="m/s", description="initial velocity of A", validator=finite)
+    v_b0: float = parameter(0.0, unit="m/s", description="initial velocity of B", validator=finite)
+    x_a: float = output_port(0.0, unit="m", description="position of A at t_n")
+    x_b: float = output_port(0.0, unit="m", description="position of B at t_n")
+    v_a: float = output_port(0.0, unit="m/s", description="velocity estimate of A at t_n")
+    v_b: float = output_port(0.0, unit="m/s", description="velocity estimate of B at t_n")
+    E_spring: float = output_port(0.0, unit="J", description="spring potential energy")
 
     def setup(self, start_time: float = 0.0) -> None:
         super().setup(start_time)
