@@ -106,3 +106,28 @@ def test_state_roundtrip():
     m2.do_step(0.0, 0.1)
     m2.do_step(0.1, 0.1)
     assert m.get("x") == m2.get("x")
+
+
+def _shipped_components():
+    import importlib
+    import inspect
+    import pkgutil
+
+    import components
+
+    found = {}
+    for mod in pkgutil.iter_modules(components.__path__):
+        module = importlib.import_module(f"components.{mod.name}")
+        for name, obj in vars(module).items():
+            if inspect.isclass(obj) and issubclass(obj, Component) and obj.__module__ == module.__name__:
+                found[f"{mod.name}.{name}"] = obj
+    return found
+
+
+@pytest.mark.parametrize("name", sorted(_shipped_components()))
+def test_every_shipped_port_has_a_unit_and_a_description(name):
+    comp = _shipped_components()[name]()
+    for pname, port in comp.ports.items():
+        assert port.description, f"{name}.{pname} has no description"
+        if port.type is VarType.REAL:
+            assert port.unit, f"{name}.{pname} has no unit"
