@@ -221,16 +221,23 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
+def _show_warning(message: Any, category: type, filename: str, lineno: int, file: Any = None, line: Any = None) -> None:
+    # a user of the command line wants the message, not the line of our source that issued it
+    print(f"cosim: warning ({category.__name__}): {message}", file=sys.stderr)
+
+
 def main(argv: list[str] | None = None) -> int:
     from .errors import CosimError
 
     args = build_parser().parse_args(argv)
-    warnings.simplefilter("default")
-    try:
-        return int(args.func(args) or 0)
-    except (CosimError, KeyError) as exc:
-        print(f"cosim: {exc.args[0] if isinstance(exc, KeyError) and exc.args else exc}", file=sys.stderr)
-        return 2
+    with warnings.catch_warnings():
+        warnings.simplefilter("default")
+        warnings.showwarning = _show_warning
+        try:
+            return int(args.func(args) or 0)
+        except (CosimError, KeyError) as exc:
+            print(f"cosim: {exc.args[0] if isinstance(exc, KeyError) and exc.args else exc}", file=sys.stderr)
+            return 2
 
 
 if __name__ == "__main__":
