@@ -14,7 +14,8 @@ propagated again, so a component sees the t_{n+1} outputs of those stepped befor
 Multi-rate: a component added with rate m steps at n = 0, m, 2m, ... with step m*h, from
 the inputs at that point.  Having stepped ahead, its state outputs are seen by the others
 either held at its latest value (order 0) or on the line through its last two values
-evaluated at the current t_n (order 1; exact for ramps).
+evaluated at the current t_n (order 1; exact for ramps).  Under Gauss-Seidel the line is
+evaluated at t_{n+1} for the components stepped after the slow one in the sweep.
 """
 
 from __future__ import annotations
@@ -64,6 +65,9 @@ class _Extrapolator:
         self.n_prev: int | None = None
         self.y_last = [np.asarray(v, float) for v in self.raw()]
         self.y_prev = self.y_last
+        #: 1 under Gauss-Seidel once this component has had its turn in the current sweep:
+        #: those stepped after it then see its outputs at t_{n+1}, as rate-1 components do
+        self.lead = 0
 
     def update(self, n_now: int) -> None:
         self.y_prev, self.n_prev = self.y_last, self.n_last
@@ -73,10 +77,13 @@ class _Extrapolator:
         idx = [self.names.index(n) for n in names]
 
         def get() -> list[Any]:
-            if self.n_prev is None or self.clock.n == self.n_last:
+            k = self.clock.n + self.lead
+            if self.n_prev is None:  # initialisation, before the first update: live values
+                vals = [np.asarray(v, float) for v in self.raw()]
+            elif k == self.n_last:
                 vals = self.y_last
             else:
-                f = (self.clock.n - self.n_last) / (self.n_last - self.n_prev)
+                f = (k - self.n_last) / (self.n_last - self.n_prev)
                 vals = [yl + (yl - yp) * f for yl, yp in zip(self.y_last, self.y_prev)]
             return [vals[i].copy() if vals[i].ndim else float(vals[i]) for i in idx]
 
@@ -91,6 +98,7 @@ class Plan:
         self.propagate_owner: list[str] = []
         self.steppers: list[tuple[str, Callable[[float, float], None], int]] = []
         self.after_step: dict[str, Callable[[int], None]] = {}
+        self.extrapolators: dict[str, _Extrapolator] = {}
 
 
 def compile_plan(system: System, clock: _Clock) -> Plan:
@@ -114,6 +122,7 @@ def compile_plan(system: System, clock: _Clock) -> Plan:
             if names:
                 extrapolators[name] = _Extrapolator(comp, names, clock)
                 plan.after_step[name] = extrapolators[name].update
+    plan.extrapolators = extrapolators
 
     by_source: dict[tuple[str, str], list] = {}
     for conn in system.connections:
@@ -185,9 +194,14 @@ def _transfers(
 
     plain = [c for c in group if c.source.index is None and c.target.index is None]
     ops: list[Callable[[], None]] = []
-    if plain:
-        get = getter([c.source.port for c in plain])
-        put = dst.make_setter([c.target.port for c in plain])
+    # extrapolated and raw outputs in separate batches (a mixed batch would read all raw)
+    batches = [plain] if ex is None else [[c for c in plain if c.source.port in ex.names],
+                                          [c for c in plain if c.source.port not in ex.names]]
+    for batch in batches:
+        if not batch:
+            continue
+        get = getter([c.source.port for c in batch])
+        put = dst.make_setter([c.target.port for c in batch])
         ops.append(lambda get=get, put=put: put(get()))
     for c in group:
         if c.source.index is None and c.target.index is None:
@@ -294,7 +308,8 @@ class _Recorder:
         self.scalars[row] = buf
         self.rows += 1
         if self.check_finite:
-            if buf and not math.isfinite(math.fsum(abs(float(v)) for v in buf)):
+            # plain sum: overflows to inf (then each value is checked) where fsum would raise
+            if buf and not math.isfinite(sum(abs(float(v)) for v in buf)):
                 for name, v in zip(self.scalar_names, buf):
                     if not math.isfinite(v):
                         return name
@@ -476,9 +491,13 @@ def run_system(
             fn(0)
         bar_every = max(1, n_steps // 200)
         gs = scheme == "gauss-seidel"
+        leads = plan.extrapolators if gs else {}
         for n in range(n_steps):
             t = t0 + n * h
             clock.n = n
+            if leads:
+                for ex in leads.values():
+                    ex.lead = 0
             try:
                 do_propagate()
                 if n % record_every == 0:
@@ -491,13 +510,16 @@ def run_system(
                         if gs:
                             do_propagate()
                         do_step(t, h)
-                    elif n % rate == 0:
-                        current[0] = name
-                        if gs:
-                            do_propagate()
-                        do_step(t, h * rate)
-                        if name in after:
-                            after[name](n + rate)
+                    else:
+                        if n % rate == 0:
+                            current[0] = name
+                            if gs:
+                                do_propagate()
+                            do_step(t, h * rate)
+                            if name in after:
+                                after[name](n + rate)
+                        if name in leads:
+                            leads[name].lead = 1
                 current[0] = "(master)"
             except _NonFinite as exc:
                 comp_name = exc.port.split(".")[0]
@@ -511,6 +533,8 @@ def run_system(
         n = n_steps
         t = t0 + n_steps * h
         clock.n = n_steps
+        for ex in leads.values():
+            ex.lead = 0
         try:
             do_propagate()
         except Exception as exc:

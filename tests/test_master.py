@@ -281,3 +281,98 @@ def test_to_dataframe_keeps_units():
     df = r.to_dataframe()
     assert df.index.name == "time [s]" and df.attrs["units"] == {"dut.y": "s"}
     np.testing.assert_array_equal(df["dut.y"].to_numpy(), r["dut.y"])
+
+
+@component
+class CountingClock(Clock):
+    """Clock with an Integer state output as well (a mixed Real/Integer batch to one consumer)."""
+
+    k: int = output_port(0)
+
+    def do_step(self, t, h):
+        super().do_step(t, h)
+        self.k += 1
+
+
+@component
+class IntProbe(Probe):
+    i: int = input_port(0)
+
+
+def test_linear_extrapolation_survives_a_batch_with_an_integer_output():
+    h, m = 0.01, 4
+    s = System()
+    s.add("slow", CountingClock(), rate=m, extrapolation="linear")
+    s.add("probe", IntProbe())
+    s.connect("slow.y", "probe.u")
+    s.connect("slow.k", "probe.i")  # same source and target: transferred in one batch
+    s.run(0.4, h, record=[])
+    np.testing.assert_allclose(s["probe"].seen, np.arange(40) * h, rtol=0, atol=1e-15)
+
+
+@component
+class Settles(Component):
+    """Moves its state output in initialise() (as a component settling to equilibrium does)."""
+
+    y: float = output_port(0.0, unit="s")
+
+    def initialise(self):
+        self.y = 7.0
+
+    def do_step(self, t, h):
+        pass
+
+
+@component
+class InitProbe(Probe):
+    def initialise(self):
+        self.init_u = self.u
+
+
+@pytest.mark.parametrize("order", ["hold", "linear"])
+def test_initialise_sees_outputs_set_in_initialise_of_a_slow_component(order):
+    s = System()
+    s.add("slow", Settles(), rate=2, extrapolation=order)
+    s.add("probe", InitProbe())
+    s.connect("slow.y", "probe.u")
+    s.run(0.04, 0.01, record=[])
+    assert s["probe"].init_u == 7.0
+    assert s["probe"].seen == [7.0] * 4
+
+
+def test_gauss_seidel_with_linear_extrapolation_sees_the_slow_output_at_t_next():
+    # rate 1 under Gauss-Seidel: a component stepped after the clock sees y(t_{n+1});
+    # a linearly extrapolated slow clock stepped before it must give the same on a ramp
+    h, m = 0.01, 4
+    s = System()
+    s.add("slow", Clock(), rate=m, extrapolation="linear")
+    s.add("probe", Probe())
+    s.connect("slow.y", "probe.u")
+    r = s.run(0.4, h, record=["slow.y", "probe.u"], scheme="gauss-seidel")
+    np.testing.assert_allclose(s["probe"].seen, (np.arange(40) + 1) * h, rtol=0, atol=1e-15)
+    # recorded values are those at t_n (the lead applies only inside the step sweep)
+    np.testing.assert_allclose(r["probe.u"][1:], r.time[1:], rtol=0, atol=1e-15)
+    # stepped after the probe, the slow clock is seen at t_n (not yet stepped in this sweep)
+    s = System()
+    s.add("probe", Probe())
+    s.add("slow", Clock(), rate=m, extrapolation="linear")
+    s.connect("slow.y", "probe.u")
+    s.run(0.4, h, record=[], scheme="gauss-seidel")
+    np.testing.assert_allclose(s["probe"].seen, np.arange(40) * h, rtol=0, atol=1e-15)
+
+
+@component
+class Huge(Component):
+    a: float = output_port(1e308, unit="m")
+    b: float = output_port(1e308, unit="m")
+
+    def do_step(self, t, h):
+        pass
+
+
+def test_large_finite_recorded_values_are_not_an_error():
+    s = System()
+    s.add("big", Huge())
+    r = s.run(0.02, 0.01)
+    assert r.status == "completed"
+    np.testing.assert_array_equal(r["big.a"], [1e308] * 3)
