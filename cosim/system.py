@@ -182,6 +182,20 @@ class System:
         """
         problems = list(self._problems)
         ports = {name: comp.ports for name, comp in self.components.items()}
+        # feedthrough declarations: the plan orders evaluations by them, so a name that is
+        # not an input would let an output be evaluated before the input it reads is set
+        for cname, pmap in ports.items():
+            inputs = _inputs(pmap)
+            for pname, p in pmap.items():
+                if p.causality is not Causality.OUTPUT or not p.depends_on:
+                    continue
+                for dep in p.depends_on:
+                    if dep not in inputs:
+                        hint = _did_you_mean(dep, inputs) if inputs else f"; {cname} has no inputs"
+                        problems.append(
+                            f"{cname}.{pname}: depends_on names {dep!r}, which is not an input of {cname}{hint}; "
+                            "fix the output's depends_on"
+                        )
         driven: dict[tuple[str, str], list[tuple[int | None, Connection]]] = {}
         for conn in self.connections:
             ok = True

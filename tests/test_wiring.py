@@ -167,3 +167,31 @@ def test_loop_is_listed_together_with_other_problems():
     probs = problems(s)
     assert any("algebraic loop" in p for p in probs)
     assert any("no component 'g3'" in p for p in probs)
+
+
+@component
+class TypoGain(Component):
+    """depends_on misspells its input: the plan would evaluate it before u is set."""
+
+    u: float = input_port(0.0, unit="m")
+    y: float = output_port(0.0, unit="m", depends_on=("U",))
+    z: float = output_port(0.0, unit="m", depends_on=("p",))
+    p: float = parameter(1.0, unit="m")
+
+    def evaluate(self):
+        self.y = 2 * self.u
+
+    def do_step(self, t, h):
+        pass
+
+
+def test_depends_on_must_name_inputs_of_the_component():
+    s = System()
+    s.add("g", TypoGain())
+    s.add("m", Mass())
+    s.connect("m.x", "g.u")
+    probs = problems(s)
+    text = "\n".join(probs)
+    assert "g.y: depends_on names 'U', which is not an input of g; known: u" in text
+    assert "g.z: depends_on names 'p', which is not an input of g" in text
+    assert len(probs) == 2
