@@ -193,6 +193,14 @@ class Component:
         field = attrs.fields_dict(type(self))[name]
         if field.converter is not None:
             value = field.converter(value)
+        meta = field.metadata.get(PORT_KEY)
+        if meta is not None and meta.type is VarType.BOOLEAN and isinstance(value, str):
+            # any non-empty string is truthy: "false" would silently switch the option on
+            from .errors import ParameterError
+
+            raise ParameterError(
+                f"{self._label()}: parameter {name!r} = {value!r} is invalid; expected True or False"
+            )
         if field.validator is not None:
             field.validator(self, field, value)
         setattr(self, name, value)

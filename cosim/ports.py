@@ -129,23 +129,35 @@ class Port:
 
 
 # --------------------------------------------------------------------------- validators
+def _numbers(instance: Any, attribute: attrs.Attribute, value: Any, valid: str) -> np.ndarray:
+    """``value`` as a float array; ParameterError for a non-number, or an array for a scalar port."""
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ParameterError(_bad(instance, attribute, value, valid)) from None
+    meta = attribute.metadata.get(PORT_KEY)
+    if arr.ndim and meta is not None and meta.shape == ():
+        raise ParameterError(_bad(instance, attribute, value, f"a scalar: {valid}"))
+    return arr
+
+
 def positive(instance: Any, attribute: attrs.Attribute, value: Any) -> None:
     """attrs validator: strictly positive finite number (or array of them)."""
-    arr = np.asarray(value, dtype=float)
+    arr = _numbers(instance, attribute, value, "a finite value > 0")
     if not (np.all(np.isfinite(arr)) and np.all(arr > 0)):
         raise ParameterError(_bad(instance, attribute, value, "a finite value > 0"))
 
 
 def non_negative(instance: Any, attribute: attrs.Attribute, value: Any) -> None:
     """attrs validator: finite number >= 0 (or array of them)."""
-    arr = np.asarray(value, dtype=float)
+    arr = _numbers(instance, attribute, value, "a finite value >= 0")
     if not (np.all(np.isfinite(arr)) and np.all(arr >= 0)):
         raise ParameterError(_bad(instance, attribute, value, "a finite value >= 0"))
 
 
 def finite(instance: Any, attribute: attrs.Attribute, value: Any) -> None:
     """attrs validator: finite number (or array of them)."""
-    if not np.all(np.isfinite(np.asarray(value, dtype=float))):
+    if not np.all(np.isfinite(_numbers(instance, attribute, value, "a finite number"))):
         raise ParameterError(_bad(instance, attribute, value, "a finite number"))
 
 
@@ -153,14 +165,15 @@ def in_range(low: float, high: float, *, low_open: bool = False, high_open: bool
     """attrs validator factory: ``low <= value <= high`` (ends open on request)."""
 
     def check(instance: Any, attribute: attrs.Attribute, value: Any) -> None:
-        arr = np.asarray(value, dtype=float)
+        lb = "(" if low_open else "["
+        hb = ")" if high_open else "]"
+        valid = f"a value in {lb}{low:g}, {high:g}{hb}"
+        arr = _numbers(instance, attribute, value, valid)
         ok = np.all(np.isfinite(arr))
         ok = ok and np.all(arr > low if low_open else arr >= low)
         ok = ok and np.all(arr < high if high_open else arr <= high)
         if not ok:
-            lb = "(" if low_open else "["
-            hb = ")" if high_open else "]"
-            raise ParameterError(_bad(instance, attribute, value, f"a value in {lb}{low:g}, {high:g}{hb}"))
+            raise ParameterError(_bad(instance, attribute, value, valid))
 
     return check
 

@@ -131,3 +131,31 @@ def test_every_shipped_port_has_a_unit_and_a_description(name):
         assert port.description, f"{name}.{pname} has no description"
         if port.type is VarType.REAL:
             assert port.unit, f"{name}.{pname} has no unit"
+
+
+@pytest.mark.parametrize("value", ["abc", [1.0, 2.0]])
+def test_non_numbers_and_arrays_for_a_scalar_parameter_are_parameter_errors(value):
+    from cosim import ParameterError
+
+    c = Arr()
+    with pytest.raises(ParameterError) as info:
+        c.set("gain", value)
+    msg = str(info.value)
+    assert "Arr" in msg and "'gain'" in msg and repr(value) in msg
+    with pytest.raises(ParameterError, match="'m'"):
+        Mass(m=value)
+    # an array parameter still takes arrays
+    from components.pile import Pile
+
+    Pile().set("gauge_depths", np.array([2.0, 3.0, 4.0]))
+
+
+def test_boolean_parameter_rejects_strings():
+    from components.testing_parts import DashpotPile
+    from cosim import ParameterError
+
+    p = DashpotPile()
+    with pytest.raises(ParameterError, match=r"DashpotPile: parameter 'settle' = 'false' .*True or False"):
+        p.set("settle", "false")  # a non-empty string would be truthy: settle silently on
+    p.set("settle", False)
+    assert p.settle is False
