@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 import ast
 import importlib
+import os
 import sys
 import warnings
 from pathlib import Path
@@ -21,6 +22,8 @@ __all__ = ["main"]
 
 
 def _value(text: str) -> Any:
+    if text.lower() in ("true", "false"):  # as written in shells and TOML, not only Python
+        return text.lower() == "true"
     try:
         return ast.literal_eval(text)
     except (ValueError, SyntaxError):
@@ -65,13 +68,15 @@ def cmd_run(args: argparse.Namespace) -> int:
     stop = args.stop if args.stop is not None else scenario.stop_time
     step = args.step if args.step is not None else scenario.step
     out = Path(args.output) if args.output else Path("out") / f"{scenario.name}.npz"
+    if args.output and (out.is_dir() or args.output.endswith(("/", os.sep))):
+        out = out / f"{scenario.name}.npz"  # a directory: the default file name inside it
     out.parent.mkdir(parents=True, exist_ok=True)
     record = args.record or scenario.record
     print(f"cosim: running {scenario.name!r} to t = {stop:g} s with h = {step:g} s ({round(stop / step)} steps)")
     status = 0
     try:
         result = system.run(
-            stop, step, record=record, record_every=args.record_every or scenario.record_every,
+            stop, step, record=record, record_every=args.record_every if args.record_every is not None else scenario.record_every,
             progress=args.progress, output=str(out),
         )
     except ComponentError as exc:

@@ -75,3 +75,33 @@ def test_export_reports_a_bad_target(capsys):
         main(["export", "components.oscillator.Mass", "-o", "x.fmu"])
     with pytest.raises(SystemExit, match="has no 'Mas'"):
         main(["export", "components.oscillator:Mas", "-o", "x.fmu"])
+
+
+def test_run_param_values_true_false_and_bad_numbers(tmp_path, capsys):
+    from cosim.cli import _value
+
+    assert _value("false") is False and _value("True") is True and _value("1e-3") == 1e-3
+    assert _value("abc") == "abc"
+    assert main(["run", "two_mass", "-p", "spring.k=abc", "--stop", "0.01", "--step", "0.001",
+                 "-o", str(tmp_path / "x.npz"), "--no-plot", "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert "spring" in err and "'k'" in err and "'abc'" in err
+
+
+def test_run_output_to_a_directory_writes_the_scenario_file_inside(tmp_path, capsys):
+    d = tmp_path / "results"
+    d.mkdir()
+    for out in (str(d), str(d) + "/"):
+        assert main(["run", "two_mass", "--stop", "0.01", "--step", "0.001", "-o", out,
+                     "--no-plot", "--no-progress"]) == 0
+        assert Result.load(d / "two_mass.npz").status == "completed"
+    new = tmp_path / "new_dir"
+    assert main(["run", "two_mass", "--stop", "0.01", "--step", "0.001", "-o", str(new) + "/",
+                 "--no-plot", "--no-progress"]) == 0
+    assert (new / "two_mass.npz").is_file()
+
+
+def test_run_record_every_zero_is_reported(tmp_path, capsys):
+    assert main(["run", "two_mass", "--stop", "0.01", "--step", "0.001", "--record-every", "0",
+                 "-o", str(tmp_path / "x.npz"), "--no-plot", "--no-progress"]) == 2
+    assert "record_every=0" in capsys.readouterr().err
