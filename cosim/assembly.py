@@ -7,7 +7,10 @@ transfer of values between parts at a communication point, and may override
 :meth:`Assembly.do_step`; by default every part steps with the inputs of t_n, as under
 the Jacobi master, and the parts are coupled again at t_{n+1}.  Because an assembly ends
 every call with :meth:`couple`, its outputs are complete at each communication point and
-all of them are states as seen from outside.
+are states as seen from outside, except those a part declares as depending directly on
+one of the assembly's own (non-internal) inputs: these keep that ``depends_on`` (as
+``"part.input"``), and :meth:`Assembly.evaluate` then evaluates the parts and couples them
+again under the new inputs.
 """
 
 from __future__ import annotations
@@ -45,9 +48,33 @@ class Assembly(Component):
                 if full in self.internal:
                     changes.update(causality=Causality.LOCAL, depends_on=None)
                 elif port.causality is Causality.OUTPUT:
-                    changes["depends_on"] = ()
+                    changes["depends_on"] = self._external_deps(pname, part, port)
                 out[full] = attrs.evolve(port, **changes)
         return out
+
+    def _external_deps(self, pname: str, part: Component, port: Port) -> tuple[str, ...]:
+        """The assembly inputs (``"part.input"``) an output of a part depends on directly."""
+        part_ports = part.ports
+        deps = port.depends_on
+        if deps is None:
+            deps = tuple(n for n, p in part_ports.items() if p.causality is Causality.INPUT)
+        return tuple(
+            f"{pname}.{d}" for d in deps
+            if f"{pname}.{d}" not in self.internal
+            and d in part_ports and part_ports[d].causality is Causality.INPUT
+        )
+
+    def _has_external_feedthrough(self) -> bool:
+        flag = getattr(self, "_feedthrough", None)
+        if flag is None:
+            flag = any(
+                self._external_deps(pname, part, port)
+                for pname, part in self.parts.items()
+                for port in part.ports.values()
+                if port.causality is Causality.OUTPUT
+            )
+            self._feedthrough = flag
+        return flag
 
     @property
     def parameters(self) -> dict[str, Any]:
@@ -96,7 +123,16 @@ class Assembly(Component):
         """Transfer values between the parts at the current communication point."""
         raise NotImplementedError
 
+    def evaluate(self) -> None:
+        """Outputs fed through from the assembly's inputs: evaluate the parts, couple again."""
+        if not self._has_external_feedthrough():
+            return
+        for part in self.parts.values():
+            part.evaluate()
+        self.couple()
+
     def setup(self, start_time: float = 0.0) -> None:
+        self._feedthrough = None  # parameters (and so ports) may have changed since construction
         for name, part in self.parts.items():
             part.instance_name = f"{self._label()}.{name}"
             part.setup(start_time)
