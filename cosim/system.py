@@ -106,6 +106,13 @@ class System:
         if not isinstance(component, Component):
             self._problems.append(f"{name}: {component!r} is not a cosim Component")
             return component
+        for other, data in self.graph.nodes(data=True):
+            if data["component"] is component:
+                self._problems.append(
+                    f"{name}: this {type(component).__name__} instance was already added as {other!r} "
+                    "(it would be set up and stepped twice); add a new instance"
+                )
+                return component
         if not isinstance(rate, int) or isinstance(rate, bool) or rate < 1:
             self._problems.append(f"{name}: rate={rate!r} must be a whole number >= 1 (steps every rate-th macro step)")
             rate = 1
@@ -114,6 +121,13 @@ class System:
             extrapolation = "hold"
         component.instance_name = name
         self.graph.add_node(name, component=component)
+        # connections recorded before this component was added join the graph now
+        for conn in self.connections:
+            src, dst = conn.source.component, conn.target.component
+            if name in (src, dst) and src in self.graph and dst in self.graph:
+                if not self.graph.has_edge(src, dst):
+                    self.graph.add_edge(src, dst, connections=[])
+                self.graph.edges[src, dst]["connections"].append((conn.source.port_ref, conn.target.port_ref))
         self.rates[name] = rate
         self.extrapolation[name] = extrapolation
         return component

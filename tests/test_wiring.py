@@ -195,3 +195,23 @@ def test_depends_on_must_name_inputs_of_the_component():
     assert "g.y: depends_on names 'U', which is not an input of g; known: u" in text
     assert "g.z: depends_on names 'p', which is not an input of g" in text
     assert len(probs) == 2
+
+
+def test_one_instance_added_under_two_names_is_a_problem():
+    s = System()
+    m = Mass()
+    s.add("a", m)
+    s.add("b", m)  # would be set up twice and stepped twice per macro step
+    (p,) = problems(s)
+    assert "b: this Mass instance was already added as 'a'" in p
+
+
+def test_connections_made_before_add_are_on_the_graph():
+    s = System()
+    s.connect("a.x", "spring.x_a")
+    s.connect("spring.F_a", "a.F")
+    s.add("a", Mass())
+    s.add("spring", SpringDamper())
+    assert s.graph.edges["a", "spring"]["connections"] == [("x", "x_a")]
+    assert s.graph.edges["spring", "a"]["connections"] == [("F_a", "F")]
+    assert "a.x -> spring.x_a" in s.describe()
