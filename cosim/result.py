@@ -96,8 +96,10 @@ class Result(Mapping[str, np.ndarray]):
             w = csv.writer(fh)
             w.writerow([c[0] for c in cols])
             w.writerow([c[1] for c in cols])
+            # Real as repr(float) (round-trips exactly), Integer and Boolean as whole numbers
+            fmt = [int if c[2].dtype.kind in "biu" else float for c in cols]
             for i in range(len(self.time)):
-                w.writerow([repr(float(c[2][i])) for c in cols])
+                w.writerow([repr(f(c[2][i])) for f, c in zip(fmt, cols)])
         return path
 
     def to_dataframe(self) -> Any:

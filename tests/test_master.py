@@ -376,3 +376,24 @@ def test_large_finite_recorded_values_are_not_an_error():
     r = s.run(0.02, 0.01)
     assert r.status == "completed"
     np.testing.assert_array_equal(r["big.a"], [1e308] * 3)
+
+
+@component
+class Flags(Component):
+    b: bool = output_port(False)
+    i: int = output_port(0)
+
+    def do_step(self, t, h):
+        self.b = not self.b
+        self.i += 3
+
+
+def test_csv_writes_integer_and_boolean_series_as_integers(tmp_path):
+    s = System()
+    s.add("f", Flags())
+    r = s.run(0.02, 0.01, record=["f.*"])
+    lines = r.to_csv(tmp_path / "f.csv").read_text().splitlines()
+    assert lines[0] == "time,f.b,f.i"
+    assert lines[2:] == ["0.0,0,0", "0.01,1,3", "0.02,0,6"]
+    big = Result(np.arange(2.0), {"n": np.array([2**60 + 1, -3], dtype=np.int64)})
+    assert big.to_csv(tmp_path / "n.csv").read_text().splitlines()[2:] == ["0.0,1152921504606846977", "1.0,-3"]
