@@ -238,14 +238,18 @@ class _Recorder:
         self.descriptions: dict[str, str] = {}
         self.check_finite = check_finite
         pats = list(patterns) if patterns is not None else None
-        every = [f"{cn}.{pn}" for cn, c in comps.items() for pn in c.ports]
+        every = [
+            f"{cn}.{pn}" for cn, c in comps.items() for pn, p in c.ports.items()
+            if p.type is not VarType.STRING and p.causality is not Causality.PARAMETER
+        ]
         unmatched = [p for p in pats or [] if not any(fnmatch.fnmatchcase(n, p) for n in every)]
         if unmatched:
             from .errors import WiringError
 
             raise WiringError(
                 [
-                    f"record pattern {p!r} matches no port; known ports include {', '.join(every[:10])}"
+                    f"record pattern {p!r} matches no port that can be recorded (parameters are in "
+                    f"metadata['parameters']); known ports include {', '.join(every[:10])}"
                     + (" ..." if len(every) > 10 else "")
                     for p in unmatched
                 ]

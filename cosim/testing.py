@@ -88,9 +88,18 @@ def run_isolated(
     Result names are ``"<name>.<port>"``; scripted inputs are recorded as ``"<name>.<input>"``
     too when ``record`` asks for them.
     """
+    inputs = dict(inputs or {})
+    ports = component.ports
+    known = [n for n, p in ports.items() if p.causality is Causality.INPUT]
+    unknown = [n for n in inputs if n not in known]
+    if unknown:
+        from .errors import WiringError
+        from .system import _did_you_mean
+
+        raise WiringError([f"{name}.{n}: {type(component).__name__} has no input {n!r}{_did_you_mean(n, known)}"
+                           for n in unknown])
     system = System(f"isolated_{name}")
     system.add(name, component)
-    inputs = dict(inputs or {})
     if inputs:
         system.add("script", ScriptedInputs(inputs, component.ports))
         for port in inputs:

@@ -397,3 +397,19 @@ def test_csv_writes_integer_and_boolean_series_as_integers(tmp_path):
     assert lines[2:] == ["0.0,0,0", "0.01,1,3", "0.02,0,6"]
     big = Result(np.arange(2.0), {"n": np.array([2**60 + 1, -3], dtype=np.int64)})
     assert big.to_csv(tmp_path / "n.csv").read_text().splitlines()[2:] == ["0.0,1152921504606846977", "1.0,-3"]
+
+
+def test_record_pattern_matching_only_parameters_is_reported():
+    from cosim import WiringError
+
+    s = System()
+    s.add("f", Faulty())
+    with pytest.raises(WiringError, match=r"'f.fail_at' matches no port that can be recorded.*metadata\['parameters'\]"):
+        s.run(0.1, 0.1, record=["f.fail_at"])
+
+
+def test_run_isolated_names_an_unknown_input():
+    from cosim import WiringError
+
+    with pytest.raises(WiringError, match=r"dut.uu: Probe has no input 'uu'; did you mean 'u'"):
+        run_isolated(Probe(), inputs={"uu": 1.0}, step=0.1, stop_time=1.0)
