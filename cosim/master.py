@@ -422,30 +422,41 @@ def run_system(
     h = float(step)
     clock = _Clock()
     # setup, then the stability check each component reports for its parameters
-    for name, comp in comps.items():
-        try:
-            comp.setup(t0)
-        except ComponentError:
-            raise  # already names the component and carries its log
-        except ParameterError:
-            raise
-        except (ValueError, KeyError) as exc:
-            raise ParameterError(f"{name}: {exc}") from exc
-        except Exception as exc:
-            raise ComponentError(
-                name, f"setup failed: {type(exc).__name__}: {exc}", time=t0, log=getattr(exc, "log", ())
-            ) from exc
-    for name, comp in comps.items():
-        limit = comp.max_step()
-        if h * system.rates[name] > limit:
-            raise ParameterError(
-                f"{name}: communication step {h * system.rates[name]:g} s is above this component's stable "
-                f"limit {limit:g} s for its parameters; use step <= {limit / system.rates[name]:g} s"
-            )
+    set_up: list[tuple[str, Component]] = []
+    try:
+        for name, comp in comps.items():
+            try:
+                comp.setup(t0)
+            except ComponentError:
+                raise  # already names the component and carries its log
+            except ParameterError:
+                raise
+            except (ValueError, KeyError) as exc:
+                raise ParameterError(f"{name}: {exc}") from exc
+            except Exception as exc:
+                raise ComponentError(
+                    name, f"setup failed: {type(exc).__name__}: {exc}", time=t0, log=getattr(exc, "log", ())
+                ) from exc
+            set_up.append((name, comp))
+        for name, comp in comps.items():
+            limit = comp.max_step()
+            if h * system.rates[name] > limit:
+                raise ParameterError(
+                    f"{name}: communication step {h * system.rates[name]:g} s is above this component's stable "
+                    f"limit {limit:g} s for its parameters; use step <= {limit / system.rates[name]:g} s"
+                )
 
-    plan = compile_plan(system, clock)
-    n_rows = n_steps // record_every + 1
-    recorder = _Recorder(system, record, n_rows, check_finite)
+        plan = compile_plan(system, clock)
+        n_rows = n_steps // record_every + 1
+        recorder = _Recorder(system, record, n_rows, check_finite)
+    except BaseException:
+        # release what was set up (FMU instances) before reporting the set-up problem
+        for name, comp in set_up:
+            try:
+                comp.terminate()
+            except Exception as exc:  # pragma: no cover - best effort on the way out
+                warnings.warn(f"{name}: terminate failed: {exc}", RuntimeWarning, stacklevel=2)
+        raise
     metadata: dict[str, Any] = {
         "system": system.name,
         "start_time": t0,
@@ -489,10 +500,12 @@ def run_system(
                 comp.initialise()
                 current[0] = "(master)"
                 do_propagate()
+            current[0] = "(master)"
+            for ex_name, fn in after.items():
+                current[0] = ex_name
+                fn(0)
         except Exception as exc:
             raise _wrap(current[0], exc, t0, "initialise") from exc
-        for ex_name, fn in after.items():
-            fn(0)
         bar_every = max(1, n_steps // 200)
         gs = scheme == "gauss-seidel"
         leads = plan.extrapolators if gs else {}

@@ -413,3 +413,61 @@ def test_run_isolated_names_an_unknown_input():
 
     with pytest.raises(WiringError, match=r"dut.uu: Probe has no input 'uu'; did you mean 'u'"):
         run_isolated(Probe(), inputs={"uu": 1.0}, step=0.1, stop_time=1.0)
+
+
+@component
+class Tracked(Component):
+    y: float = output_port(0.0, unit="m")
+    fail_setup: bool = parameter(False)
+    terminated: int = 0
+
+    def setup(self, start_time=0.0):
+        super().setup(start_time)
+        if self.fail_setup:
+            raise RuntimeError("no licence")
+
+    def do_step(self, t, h):
+        pass
+
+    def terminate(self):
+        self.terminated += 1
+
+
+def test_components_set_up_before_a_failure_are_terminated():
+    s = System()
+    ok = s.add("ok", Tracked())
+    s.add("bad", Tracked(fail_setup=True))
+    with pytest.raises(ComponentError, match="no licence"):
+        s.run(0.1, 0.1)
+    assert ok.terminated == 1
+    s = System()
+    ok = s.add("ok", Tracked())
+    from cosim import WiringError
+
+    with pytest.raises(WiringError, match="matches no port"):
+        s.run(0.1, 0.1, record=["nothing.*"])  # fails after setup, before the loop
+    assert ok.terminated == 1
+
+
+def test_extrapolator_failure_at_start_keeps_the_result():
+    @component
+    class BadGet(Clock):
+        def make_getter(self, names):
+            get = super().make_getter(names)
+            calls = [0]
+
+            def g():
+                calls[0] += 1
+                if calls[0] == 5:  # 1 compile, 2-4 initialise propagation, 5 first update
+                    raise RuntimeError("get failed")
+                return get()
+
+            return g
+
+    s = System()
+    s.add("slow", BadGet(), rate=2, extrapolation="linear")
+    s.add("probe", Probe())
+    s.connect("slow.y", "probe.u")
+    with pytest.raises(ComponentError, match="get failed") as info:
+        s.run(0.04, 0.01, record=["probe.u"])
+    assert info.value.result is not None and info.value.result.status == "failed"
