@@ -154,7 +154,9 @@ def compile_plan(system: System, clock: _Clock) -> Plan:
             continue
         port = ports[comp][pname]
         deps = [n for n, p in ports[comp].items() if p.causality is Causality.INPUT] if port.depends_on is None else port.depends_on
-        if evaluates[comp] and deps and (comp not in evaluated or dirty_inputs[comp] & set(deps)):
+        # depends_on=None ("unknown") needs an evaluate even when the component has no inputs
+        needs = bool(deps) or port.depends_on is None
+        if evaluates[comp] and needs and (comp not in evaluated or dirty_inputs[comp] & set(deps)):
             flush()
             plan.propagate.append(comps[comp].evaluate)
             plan.propagate_owner.append(comp)

@@ -471,3 +471,26 @@ def test_extrapolator_failure_at_start_keeps_the_result():
     with pytest.raises(ComponentError, match="get failed") as info:
         s.run(0.04, 0.01, record=["probe.u"])
     assert info.value.result is not None and info.value.result.status == "failed"
+
+
+@component
+class Unknown(Component):
+    """No inputs; its output's dependencies are unknown (depends_on=None), refreshed by evaluate."""
+
+    y: float = output_port(0.0, unit="s", depends_on=None)
+    k: int = local_port(0)
+
+    def evaluate(self):
+        self.y = 0.01 * self.k
+
+    def do_step(self, t, h):
+        self.k += 1
+
+
+def test_output_with_unknown_dependencies_is_evaluated_before_it_is_read():
+    s = System()
+    s.add("src", Unknown())
+    s.add("probe", Probe())
+    s.connect("src.y", "probe.u")
+    s.run(0.04, 0.01, record=[])
+    np.testing.assert_allclose(s["probe"].seen, [0.0, 0.01, 0.02, 0.03], rtol=0, atol=1e-15)
