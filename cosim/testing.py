@@ -60,10 +60,12 @@ class ScriptedInputs(Component):
             self._values[name] = np.array(v, dtype=float) if self._ports[name].shape else v
 
     def setup(self, start_time: float = 0.0) -> None:
+        self._t0 = float(start_time)
         self._eval(start_time)
 
     def do_step(self, t: float, h: float) -> None:
-        self._eval(t + h)
+        # the next point as the master computes it, t0 + (n+1)*h (t + h differs in the last bits)
+        self._eval(self._t0 + (round((t - self._t0) / h) + 1) * h)
 
     def make_getter(self, names: Sequence[str]) -> Callable[[], list[Any]]:
         vals = self._values

@@ -494,3 +494,16 @@ def test_output_with_unknown_dependencies_is_evaluated_before_it_is_read():
     s.connect("src.y", "probe.u")
     s.run(0.04, 0.01, record=[])
     np.testing.assert_allclose(s["probe"].seen, [0.0, 0.01, 0.02, 0.03], rtol=0, atol=1e-15)
+
+
+def test_scripted_inputs_are_evaluated_on_the_master_time_grid():
+    seen = []
+
+    def signal(t):
+        seen.append(t)
+        return t
+
+    r = run_isolated(Probe(), inputs={"u": signal}, step=0.1, stop_time=0.1 + 1000 * 0.1, start_time=0.1,
+                     record=["dut.u"])
+    assert seen[:len(r.time)] == list(r.time)  # f(t0 + n*h), not f(t_{n-1} + h)
+    np.testing.assert_array_equal(r["dut.u"], r.time)
