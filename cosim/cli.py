@@ -70,6 +70,13 @@ def cmd_run(args: argparse.Namespace) -> int:
     out = Path(args.output) if args.output else Path("out") / f"{scenario.name}.npz"
     if args.output and (out.is_dir() or args.output.endswith(("/", os.sep))):
         out = out / f"{scenario.name}.npz"  # a directory: the default file name inside it
+    csv_out = None
+    if out.suffix.lower() == ".csv":  # the lossless .npz is always written; the CSV beside it
+        csv_out, out = out, out.with_suffix(".npz")
+    elif out.suffix.lower() != ".npz":
+        print(f"cosim: -o {args.output}: write the result as .npz (lossless) or .csv (plus the .npz)",
+              file=sys.stderr)
+        return 2
     out.parent.mkdir(parents=True, exist_ok=True)
     record = args.record or scenario.record
     print(f"cosim: running {scenario.name!r} to t = {stop:g} s with h = {step:g} s ({round(stop / step)} steps)")
@@ -82,13 +89,18 @@ def cmd_run(args: argparse.Namespace) -> int:
     except ComponentError as exc:
         print(f"cosim: run failed: {exc}", file=sys.stderr)
         if exc.result is not None:
-            print(f"cosim: {len(exc.result.time)} points recorded before the failure were saved to {out}",
-                  file=sys.stderr)
+            if csv_out is not None:
+                exc.result.to_csv(csv_out)
+            print(f"cosim: {len(exc.result.time)} points recorded before the failure were saved to {out}"
+                  + (f" and {csv_out}" if csv_out is not None else ""), file=sys.stderr)
         return 2
     except CosimError as exc:
         print(f"cosim: {exc}", file=sys.stderr)
         return 2
-    print(f"cosim: {result.status}: {len(result.time)} points of {len(result)} series -> {out}")
+    if csv_out is not None:
+        result.to_csv(csv_out)
+    print(f"cosim: {result.status}: {len(result.time)} points of {len(result)} series -> {out}"
+          + (f", {csv_out}" if csv_out is not None else ""))
     if result.status != "completed":
         status = 130
     if scenario.key_numbers is not None and result.status == "completed":

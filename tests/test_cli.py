@@ -105,3 +105,13 @@ def test_run_record_every_zero_is_reported(tmp_path, capsys):
     assert main(["run", "two_mass", "--stop", "0.01", "--step", "0.001", "--record-every", "0",
                  "-o", str(tmp_path / "x.npz"), "--no-plot", "--no-progress"]) == 2
     assert "record_every=0" in capsys.readouterr().err
+
+
+def test_run_to_csv_writes_the_npz_beside_it(tmp_path, capsys):
+    out = tmp_path / "osc.csv"
+    assert main(["run", "two_mass", "--stop", "0.01", "--step", "0.001", "-o", str(out), "--no-plot"]) == 0
+    lines = out.read_text().splitlines()
+    assert lines[0].startswith("time,") and lines[1].startswith("s,") and len(lines) == 2 + 11
+    assert Result.load(tmp_path / "osc.npz").status == "completed"
+    assert main(["run", "two_mass", "-o", str(tmp_path / "osc.txt")]) == 2
+    assert ".npz (lossless) or .csv" in capsys.readouterr().err
