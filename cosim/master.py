@@ -14,11 +14,11 @@ propagated again, so a component sees the t_{n+1} outputs of those stepped befor
 Multi-rate: a component added with rate m steps at n = 0, m, 2m, ... with step m*h, from
 the inputs at that point.  Having stepped ahead, its state outputs are seen by the others
 either held at its latest value (order 0) or on the line through its last two values
-evaluated at the current t_n (order 1; exact for ramps).  What is *recorded* for a slow
-component is its own latest value (its state at the end of its last step, which may lie
-ahead of the time column); its feedthrough outputs are evaluated at every macro step from
-that state and the current inputs.  Under Gauss-Seidel the line is
-evaluated at t_{n+1} for the components stepped after the slow one in the sweep.
+evaluated at the current t_n (order 1; exact for ramps); under Gauss-Seidel the line is
+evaluated at t_{n+1} for the components stepped after the slow one in the sweep.  What is
+*recorded* for a slow component is its own latest value (its state at the end of its last
+step, which may lie ahead of the time column); its feedthrough outputs are evaluated at
+every macro step from that state and the current inputs.
 """
 
 from __future__ import annotations
