@@ -15,6 +15,9 @@ from components.pile import Pile
 from cosim.errors import ParameterError
 from cosim.testing import run_isolated
 
+# components tested alone leave some inputs free on purpose (their start values hold)
+pytestmark = pytest.mark.filterwarnings("ignore::cosim.system.UnconnectedInputWarning")
+
 E, RHO, NU = 2.1e11, 7800.0, 0.29
 THESIS_FDM_40 = [146.2112, 327.2763, 612.7209, 902.5022, 1194.0323, 1487.6670]  # Table 4.1
 THESIS_FDM_50 = [183.4468, 344.8251, 618.7551, 906.7734, 1198.5206, 1491.5268]
