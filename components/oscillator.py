@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import math
 
-import attrs
 
 from cosim.component import Component, component
 from cosim.ports import finite, input_port, non_negative, output_port, parameter, positive

@@ -217,7 +217,3 @@ class Component:
 
     def _label(self) -> str:
         return self.instance_name or type(self).__name__
-
-
-def is_real_scalar(port: Port) -> bool:
-    return port.type is VarType.REAL and not port.shape

@@ -307,7 +307,6 @@ def _postprocess(built: Path, dest: Path, spec: dict[str, Any], fmi_version: int
         for child in list(ms):
             ms.remove(child)
         outputs = [sv.get("name") for sv in svs if sv.get("causality") == "output"]
-        inputs = [p for p in spec["ports"] if p["causality"] == "input"]
         if outputs:
             node = ET.SubElement(ms, "Outputs")
             for name in outputs:

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import difflib
 import re
-import warnings
 from collections.abc import Iterable, Sequence
 from typing import TYPE_CHECKING, Any
 
@@ -21,7 +20,7 @@ import networkx as nx
 
 from .component import Component
 from .errors import WiringError
-from .ports import Causality, Port, VarType
+from .ports import Causality, Port
 
 if TYPE_CHECKING:
     from .result import Result
@@ -398,12 +397,3 @@ _UNIT_ALIASES = {"": "", "1": "1", "-": "1"}
 def _norm_unit(unit: str) -> str:
     u = unit.strip().replace(" ", "").replace("*", ".")
     return _UNIT_ALIASES.get(u, u)
-
-
-def warn_notes(notes: Sequence[str]) -> None:
-    for note in notes:
-        warnings.warn(note, UnconnectedInputWarning, stacklevel=3)
-
-
-def is_real(port: Port) -> bool:
-    return port.type is VarType.REAL

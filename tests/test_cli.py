@@ -1,6 +1,5 @@
 """The cosim command line, run in-process."""
 
-import numpy as np
 import pytest
 
 from cosim import Result

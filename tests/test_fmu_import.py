@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from fmu_helpers import MASS_A, MASS_B, SPRING, STEP, STOP, build_c_fmu, max_rel_diff, oscillator, run
+from fmu_helpers import SPRING, STEP, STOP, build_c_fmu, max_rel_diff, oscillator, run
 
 from components.oscillator import SpringDamper
 from cosim import ComponentError, ParameterError

@@ -1,7 +1,6 @@
 """Master algorithm: time grid, propagation order, schemes, multi-rate, failures, results."""
 
 import math
-import warnings
 
 import numpy as np
 import pytest

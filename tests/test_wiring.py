@@ -1,6 +1,5 @@
 """Wiring checks: one WiringError listing every problem as component.port with a fix."""
 
-import warnings
 
 import numpy as np
 import pytest
