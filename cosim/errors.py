@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
-__all__ = ["CosimError", "WiringError", "ComponentError", "ParameterError"]
+__all__ = ["CosimError", "WiringError", "ComponentError", "ParameterError", "StopRequested"]
 
 
 class CosimError(Exception):
@@ -54,3 +54,19 @@ class ComponentError(CosimError):
 
 class ParameterError(CosimError, ValueError):
     """A parameter or set-up value is invalid (names component, parameter, value, valid range)."""
+
+
+class StopRequested(CosimError):
+    """Raised by a component's ``do_step`` to end the run cleanly at its request.
+
+    Not a failure: an FMU that asks to terminate (FMI 2 ``fmi2Terminated``, FMI 3
+    ``terminateSimulation``) or a native component that has reached its end state raises
+    it after completing (or refusing) the step.  ``reason`` is shown in the run status;
+    ``time`` is the time up to which the component's results are valid (``None``: the
+    start of the step that was asked for).
+    """
+
+    def __init__(self, reason: str = "", *, time: float | None = None):
+        self.reason = reason
+        self.time = time
+        super().__init__(reason or "stop requested")
