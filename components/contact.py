@@ -1,0 +1,193 @@
+"""The pile-sleeve contact component: a port wrapper around :class:`structural.contact.ContactLaw`.
+
+Thesis 3.6 (eq. 3.70-3.71) and C.6 (C.55-C.58); the law, its generalisations and the
+stiffness definition are documented in :mod:`structural.contact` and ``docs/contact.md``.
+
+Geometry: the pile nodes inside the sleeve follow from the same parameters the pile has
+(``pile_length``, ``follower_length``, ``penetration``, ``dz``, ``sleeve_height``,
+``sleeve_top_above_mudline``) through :class:`structural.sleeve.SleeveGeometry`, which the
+pile uses too.  Build a matching contact with :meth:`Contact.for_pile`; a contact forced to a
+different geometry has ports of another size and the wiring check names both ports.
+
+Wiring (one sleeve)::
+
+    pile.u_sleeve_x  -> contact.u_pile_x     contact.q_pile_x -> pile.q_sleeve_x
+    pile.u_sleeve_y  -> contact.u_pile_y     contact.q_pile_y -> pile.q_sleeve_y
+    pile.du_sleeve_x -> contact.v_pile_x     contact.F_sleeve -> template.F_sleeve
+    pile.du_sleeve_y -> contact.v_pile_y     contact.M_sleeve -> template.M_sleeve
+    template.u_sleeve, rot_sleeve, v_sleeve, omega_sleeve -> contact inputs of the same names
+
+(:func:`pile_connections` lists them.)  Force outputs depend directly on the displacement
+inputs (and, with friction, on the vertical velocities); the work outputs are the
+trapezoidal integrals of the forces over the communication-point displacements, so in the
+linear case (all springs closed) ``W_pile + W_sleeve = -(E_spring - E_spring(t0))`` exactly.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from cosim.component import Component, component
+from cosim.errors import ParameterError
+from cosim.ports import finite, input_port, non_negative, output_port, parameter, positive
+from structural.contact import MODES, ContactLaw, ContactSpec
+from structural.sleeve import SleeveGeometry
+
+__all__ = ["Contact", "pile_connections", "GEOMETRY_PARAMETERS"]
+
+#: parameters shared with :class:`components.pile.Pile` that fix the sleeve's node set
+GEOMETRY_PARAMETERS = ("pile_length", "follower_length", "penetration", "dz", "sleeve_height", "sleeve_top_above_mudline")
+
+_DISPLACEMENTS = ("u_pile_x", "u_pile_y", "u_sleeve", "rot_sleeve")
+_FORCE_DEPS = _DISPLACEMENTS + ("v_pile_z", "v_sleeve")
+_ALL_DISP = _DISPLACEMENTS + ("w_pile",)
+
+
+def _mode_ok(instance: Any, attribute: Any, value: Any) -> None:
+    if value not in MODES:
+        owner = getattr(instance, "instance_name", None) or type(instance).__name__
+        raise ParameterError(f"{owner}: parameter 'mode' = {value!r} is invalid; expected one of {', '.join(map(repr, MODES))}")
+
+
+def _n(self: Any) -> int:
+    try:
+        return int(self._sleeve().pile_node_indices(self.follower_length + self.pile_length, self.penetration, self.dz).size)
+    except Exception:  # invalid parameters: setup reports them
+        return 2
+
+
+@component
+class Contact(Component):
+    """Non-tension springs between the pile nodes in one sleeve and the sleeve's rigid-body motion."""
+
+    description = "Pile-sleeve contact: segment non-tension springs, radial with clearance or one-sided (thesis 3.70)"
+
+    # ---------------------------------------------------------------- law
+    K: float = parameter(2.1e9, unit="N/m", description="total interaction stiffness over the sleeve height (per metre: K/sleeve_height)", validator=positive)
+    mode: str = parameter("radial", description="'radial' (both planes, clearance) or 'one_sided' (thesis eq. 3.70)", validator=_mode_ok)
+    clearance: float = parameter(0.0, unit="m", description="radial gap between pile and sleeve wall", validator=non_negative)
+    azimuth: float = parameter(0.0, unit="deg", description="one_sided: direction of the wall the pile presses on, from x towards y", validator=finite)
+    friction: float = parameter(0.0, unit="1", description="vertical Coulomb friction coefficient (0: off)", validator=non_negative)
+    friction_velocity: float = parameter(1e-3, unit="m/s", description="regularisation velocity of the friction (tanh)", validator=positive)
+    # ---------------------------------------------------------------- geometry (same as the pile's)
+    pile_length: float = parameter(55.0, unit="m", description="pile length (as the pile's)", validator=positive)
+    follower_length: float = parameter(8.0, unit="m", description="follower length (as the pile's)", validator=non_negative)
+    penetration: float = parameter(40.0, unit="m", description="pile penetration (as the pile's)", validator=positive)
+    dz: float = parameter(0.5, unit="m", description="pile grid step (as the pile's)", validator=positive)
+    sleeve_height: float = parameter(1.5, unit="m", description="sleeve height", validator=positive)
+    sleeve_top_above_mudline: float = parameter(3.0, unit="m", description="height of the sleeve top above the mudline", validator=finite)
+
+    # ---------------------------------------------------------------- inputs
+    u_sleeve: np.ndarray = input_port(0.0, unit="m", description="sleeve reference point displacement x, y, z", shape=(3,))
+    rot_sleeve: np.ndarray = input_port(0.0, unit="rad", description="sleeve rotation about x, y, z", shape=(3,))
+    v_sleeve: np.ndarray = input_port(0.0, unit="m/s", description="sleeve reference point velocity x, y, z", shape=(3,))
+    omega_sleeve: np.ndarray = input_port(0.0, unit="rad/s", description="sleeve angular velocity about x, y, z", shape=(3,))
+    u_pile_x: np.ndarray = input_port(0.0, unit="m", description="x displacement of the pile nodes in the sleeve", shape=lambda self: (_n(self),))
+    u_pile_y: np.ndarray = input_port(0.0, unit="m", description="y displacement of the pile nodes in the sleeve", shape=lambda self: (_n(self),))
+    v_pile_x: np.ndarray = input_port(0.0, unit="m/s", description="x velocity of the pile nodes in the sleeve", shape=lambda self: (_n(self),))
+    v_pile_y: np.ndarray = input_port(0.0, unit="m/s", description="y velocity of the pile nodes in the sleeve", shape=lambda self: (_n(self),))
+    w_pile: np.ndarray = input_port(0.0, unit="m", description="axial (z, down) displacement of the pile nodes in the sleeve (friction)", shape=lambda self: (_n(self),))
+    v_pile_z: np.ndarray = input_port(0.0, unit="m/s", description="axial (z, down) velocity of the pile nodes in the sleeve (friction)", shape=lambda self: (_n(self),))
+
+    # ---------------------------------------------------------------- outputs
+    q_pile_x: np.ndarray = output_port(0.0, unit="N", description="contact force on each pile node in the sleeve along x", shape=lambda self: (_n(self),), depends_on=_FORCE_DEPS)
+    q_pile_y: np.ndarray = output_port(0.0, unit="N", description="contact force on each pile node in the sleeve along y", shape=lambda self: (_n(self),), depends_on=_FORCE_DEPS)
+    q_pile_z: np.ndarray = output_port(0.0, unit="N", description="friction force on each pile node in the sleeve along z (down)", shape=lambda self: (_n(self),), depends_on=_FORCE_DEPS)
+    F_sleeve: np.ndarray = output_port(0.0, unit="N", description="force on the sleeve x, y, z (minus the sum on the pile)", shape=(3,), depends_on=_FORCE_DEPS)
+    M_sleeve: np.ndarray = output_port(0.0, unit="N.m", description="moment on the sleeve about its reference point x, y, z", shape=(3,), depends_on=_FORCE_DEPS)
+    in_contact: np.ndarray = output_port(0.0, unit="1", description="1 where a segment spring is closed, else 0", shape=lambda self: (_n(self),), depends_on=_DISPLACEMENTS)
+    f_segment: np.ndarray = output_port(0.0, unit="N", description="normal force of each segment spring", shape=lambda self: (_n(self),), depends_on=_DISPLACEMENTS)
+    F_interaction: float = output_port(0.0, unit="N", description="horizontal resultant of the interaction force", depends_on=_DISPLACEMENTS)
+    E_spring: float = output_port(0.0, unit="J", description="energy stored in the contact springs", depends_on=_DISPLACEMENTS)
+    W_pile: float = output_port(0.0, unit="J", description="work done by the contact on the pile since the start (trapezoidal)", depends_on=_FORCE_DEPS + ("w_pile",))
+    W_sleeve: float = output_port(0.0, unit="J", description="work done by the contact on the sleeve since the start (trapezoidal)", depends_on=_FORCE_DEPS)
+    d_nodes: np.ndarray = output_port(0.0, unit="m", description="depth of the pile nodes below the sleeve reference point (constant)", shape=lambda self: (_n(self),))
+
+    # ---------------------------------------------------------------- construction helpers
+    @classmethod
+    def for_pile(cls, pile: Any, **parameters: Any) -> "Contact":
+        """A contact whose sleeve node set is the one of ``pile`` (a :class:`components.pile.Pile`)."""
+        geo = {name: getattr(pile, name) for name in GEOMETRY_PARAMETERS}
+        geo.update(parameters)
+        return cls(**geo)
+
+    def _sleeve(self) -> SleeveGeometry:
+        return SleeveGeometry(height=self.sleeve_height, top_above_mudline=self.sleeve_top_above_mudline)
+
+    def law(self) -> ContactLaw:
+        """The contact law for the current parameters; ParameterError names the problem."""
+        label = self._label()
+        total = self.follower_length + self.pile_length
+        if not self.penetration < self.pile_length:
+            raise ParameterError(
+                f"{label}: parameter 'penetration' = {self.penetration!r} m is invalid; expected 0 < penetration < "
+                f"pile_length = {self.pile_length!r} m"
+            )
+        try:
+            lay = self._sleeve().layout(total, self.penetration, self.dz)
+            spec = ContactSpec(
+                stiffness=self.K, mode=self.mode, clearance=self.clearance, azimuth_deg=self.azimuth,
+                friction=self.friction, friction_velocity=self.friction_velocity,
+            )
+            return ContactLaw(spec, lay.depths, lay.z_top - lay.z_ref, lay.z_bottom - lay.z_ref)
+        except ValueError as exc:
+            raise ParameterError(f"{label}: {exc}") from exc
+
+    # ---------------------------------------------------------------- contract
+    def setup(self, start_time: float = 0.0) -> None:
+        super().setup(start_time)
+        self._law = self.law()
+        self.d_nodes[...] = self._law.depths
+        self._prev: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None
+        self._W = (0.0, 0.0)
+        self.evaluate()
+
+    def evaluate(self) -> None:
+        st = self._law.evaluate(self.u_pile_x, self.u_pile_y, self.u_sleeve, self.rot_sleeve, self.v_pile_z, self.v_sleeve)
+        self.q_pile_x = st.q_x
+        self.q_pile_y = st.q_y
+        self.q_pile_z = st.q_z
+        self.F_sleeve = st.F_sleeve
+        self.M_sleeve = st.M_sleeve
+        self.in_contact = st.active
+        self.f_segment = st.f_segment
+        self.F_interaction = float(np.hypot(st.F_sleeve[0], st.F_sleeve[1]))
+        self.E_spring = st.energy
+        y_p = np.concatenate([self.u_pile_x, self.u_pile_y, self.w_pile])
+        y_s = np.concatenate([self.u_sleeve, self.rot_sleeve])
+        f_p = np.concatenate([st.q_x, st.q_y, st.q_z])
+        f_s = np.concatenate([st.F_sleeve, st.M_sleeve])
+        self._now = (y_p, y_s, f_p, f_s)
+        W_p, W_s = self._W
+        if self._prev is not None:
+            yp0, ys0, fp0, fs0 = self._prev
+            W_p += 0.5 * float((fp0 + f_p) @ (y_p - yp0))
+            W_s += 0.5 * float((fs0 + f_s) @ (y_s - ys0))
+        self.W_pile = W_p
+        self.W_sleeve = W_s
+
+    def initialise(self) -> None:
+        self.evaluate()
+
+    def do_step(self, t: float, h: float) -> None:
+        self.evaluate()  # the inputs at t_n, in case the master did not ask for the outputs
+        self._prev = self._now
+        self._W = (self.W_pile, self.W_sleeve)
+
+
+def pile_connections(pile: str = "pile", contact: str = "contact", template: str | None = "template") -> list[tuple[str, str]]:
+    """The ``(source, target)`` pairs that wire a contact between a pile and a template sleeve."""
+    pairs = [
+        (f"{pile}.u_sleeve_x", f"{contact}.u_pile_x"),
+        (f"{pile}.u_sleeve_y", f"{contact}.u_pile_y"),
+        (f"{pile}.du_sleeve_x", f"{contact}.v_pile_x"),
+        (f"{pile}.du_sleeve_y", f"{contact}.v_pile_y"),
+        (f"{contact}.q_pile_x", f"{pile}.q_sleeve_x"),
+        (f"{contact}.q_pile_y", f"{pile}.q_sleeve_y"),
+    ]
+    if template is not None:
+        pairs += [(f"{template}.{p}", f"{contact}.{p}") for p in ("u_sleeve", "rot_sleeve", "v_sleeve", "omega_sleeve")]
+        pairs += [(f"{contact}.F_sleeve", f"{template}.F_sleeve"), (f"{contact}.M_sleeve", f"{template}.M_sleeve")]
+    return pairs

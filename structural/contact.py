@@ -1,0 +1,203 @@
+"""Pile-sleeve contact: non-tension springs between the pile nodes in a sleeve and the sleeve.
+
+Thesis 3.6 (eq. 3.70-3.71) and Appendix C.6 (eq. C.55-C.58), generalised; derivation and
+decisions in ``docs/contact.md``.
+
+Kinematics
+    The pile's lateral displacement over the sleeve is the Lagrange polynomial through the
+    ``n >= 2`` pile nodes inside it (C.55 with four nodes for 0.5 m elements; here whatever
+    nodes fall inside), ``u_p(d) = sum_i N_i(d) u_i`` with ``d`` the depth below the sleeve
+    reference point.  A sleeve point at depth ``d`` moves by ``(u_x + rot_y d, u_y - rot_x d)``.
+
+Segments (C.57)
+    The sleeve is cut at the midpoints between nodes: segment ``s`` is node ``s``'s tributary
+    cell clipped to the sleeve, so with four nodes on 0.5 m spacing the cells are 0.25, 0.5,
+    0.5, 0.25 m as in C.57.  The segment's relative displacement is its mean
+    ``r_s = (1/L_s) int_s (u_p - u_sleeve) dd = B_s . u - (u_sleeve + rot d_s)``, with
+    ``B_si`` the segment mean of ``N_i`` (Gauss-Legendre, exact for the polynomial degree)
+    and ``d_s`` the segment centroid.
+
+Stiffness
+    ``K`` is the TOTAL stiffness of the interface (N/m): a uniform relative displacement
+    ``delta`` over the whole sleeve gives the total force ``K delta``.  Eq. 3.70 is a
+    distributed load, so its stiffness is ``K' = K / H`` per metre of sleeve height ``H``,
+    and segment ``s`` is a spring of stiffness ``k_s = K' L_s = K L_s / H``.
+
+Laws (each segment a non-tension spring; energy ``1/2 k_s p_s^2``)
+    * ``radial``: penetration ``p_s = max(|r_s| - g, 0)`` with clearance ``g >= 0``; the
+      force on the pile is ``-k_s p_s r_s/|r_s|`` (along the radial direction, both planes).
+      With ``g = 0`` it is the linear spring ``-k_s r_s`` in both planes.
+    * ``one_sided`` (the thesis's eq. 3.70 / C.57): the pile touches one wall, of outward
+      normal ``n = (cos a, sin a)``: ``p_s = max(n . r_s - g, 0)``, force ``-k_s p_s n``.
+      With ``a = 0, g = 0`` this is eq. 3.70 exactly: one plane (x), compression only,
+      switched per segment on the sign of the segment's integrated relative displacement.
+    The force is continuous in the displacements (it vanishes where the spring opens).
+    Optional vertical friction (regularised Coulomb): ``f_z,s = -mu |f_s| tanh(v_rel,s/v_reg)``
+    with ``v_rel,s`` the segment mean of the pile's axial velocity minus the sleeve's.
+
+Forces
+    On the pile nodes the transpose of the interpolation, ``q_i = sum_s B_si f_s``, so the
+    work of the nodal forces equals the work of the segment forces.  On the sleeve, force
+    and moment about the reference point are exactly minus those on the pile, with the nodal
+    forces acting at their nodes ``(0, 0, d_i)``: ``F = -sum q_i``,
+    ``M = -sum (0, 0, d_i) x q_i = (sum d_i q_y,i, -sum d_i q_x,i, 0)``.  Since the
+    interpolation reproduces linear fields (``sum_i B_si d_i = d_s``), this moment is also
+    the one the springs' energy gives, so momentum, angular momentum and work all balance.
+    Friction acts on the pile axis, so it carries no moment about the reference point.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Literal
+
+import attrs
+import numpy as np
+
+from .checks import SpecError, fail, finite, non_negative, positive
+
+__all__ = ["ContactSpec", "ContactLaw", "ContactState", "lagrange_basis", "segment_bounds", "MODES"]
+
+MODES = ("radial", "one_sided")
+
+
+def _mode_ok(instance: object, attribute: attrs.Attribute, value: object) -> None:
+    if value not in MODES:
+        raise fail(instance, attribute.name, value, f"one of {', '.join(map(repr, MODES))}")
+
+
+@attrs.frozen
+class ContactSpec:
+    """Contact law parameters (SI)."""
+
+    stiffness: float = attrs.field(default=2.1e9, validator=positive)  #: total K over the sleeve, N/m
+    mode: Literal["radial", "one_sided"] = attrs.field(default="radial", validator=_mode_ok)
+    clearance: float = attrs.field(default=0.0, validator=non_negative)  #: radial gap g, m
+    azimuth_deg: float = attrs.field(default=0.0, validator=finite)  #: one_sided wall normal, from x to y
+    friction: float = attrs.field(default=0.0, validator=non_negative)  #: Coulomb coefficient mu
+    friction_velocity: float = attrs.field(default=1e-3, validator=positive)  #: regularisation v_reg, m/s
+
+
+def lagrange_basis(nodes: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """Values ``N[k, i] = N_i(x_k)`` of the Lagrange basis on ``nodes`` (eq. C.55)."""
+    z = np.asarray(nodes, dtype=float)
+    x = np.atleast_1d(np.asarray(x, dtype=float))
+    n = z.size
+    out = np.ones((x.size, n))
+    for i in range(n):
+        for j in range(n):
+            if j != i:
+                out[:, i] *= (x - z[j]) / (z[i] - z[j])
+    return out
+
+
+def segment_bounds(nodes: np.ndarray, top: float, bottom: float) -> np.ndarray:
+    """Segment edges: the sleeve ends and the midpoints between consecutive nodes (eq. C.57)."""
+    z = np.asarray(nodes, dtype=float)
+    return np.concatenate([[top], 0.5 * (z[1:] + z[:-1]), [bottom]])
+
+
+def _segment_means(nodes: np.ndarray, edges: np.ndarray) -> np.ndarray:
+    """``B[s, i]``: mean of ``N_i`` over segment ``s``, exact (Gauss-Legendre of enough points)."""
+    n = len(nodes)
+    xg, wg = np.polynomial.legendre.leggauss(n // 2 + 1)  # exact to degree n + 1 > n - 1
+    a, b = edges[:-1], edges[1:]
+    pts = 0.5 * (a + b)[:, None] + 0.5 * (b - a)[:, None] * xg[None, :]
+    vals = lagrange_basis(nodes, pts.ravel()).reshape(len(a), len(xg), n)
+    return 0.5 * np.einsum("g,sgi->si", wg, vals)
+
+
+@attrs.frozen
+class ContactState:
+    """Everything the law gives for one set of displacements (forces in N, moments N.m, J)."""
+
+    q_x: np.ndarray  #: force on each pile node along x
+    q_y: np.ndarray
+    q_z: np.ndarray  #: friction force on each pile node along z (down)
+    F_sleeve: np.ndarray  #: (3,) force on the sleeve
+    M_sleeve: np.ndarray  #: (3,) moment on the sleeve about its reference point
+    active: np.ndarray  #: 1.0 where the segment spring is closed
+    f_segment: np.ndarray  #: magnitude of each segment's normal force
+    energy: float  #: energy stored in the springs
+
+
+class ContactLaw:
+    """The contact between the pile nodes at depths ``depths`` and a sleeve spanning ``[d_top, d_bottom]``.
+
+    Depths are measured down from the sleeve reference point (m); ``depths`` are increasing,
+    at least two of them, inside ``[d_top, d_bottom]``.
+    """
+
+    def __init__(self, spec: ContactSpec, depths: np.ndarray, d_top: float, d_bottom: float):
+        d = np.asarray(depths, dtype=float)
+        if d.ndim != 1 or d.size < 2:
+            raise SpecError(
+                f"ContactLaw: {d.size} pile node(s) inside the sleeve; the interpolation needs at least 2 "
+                "(refine the pile grid dz to at most half the sleeve height)"
+            )
+        if np.any(np.diff(d) <= 0) or d[0] < d_top - 1e-9 or d[-1] > d_bottom + 1e-9:
+            raise SpecError(f"ContactLaw: node depths {d.tolist()} must increase inside [{d_top:g}, {d_bottom:g}] m")
+        self.spec = spec
+        self.depths = d
+        self.edges = segment_bounds(d, d_top, d_bottom)
+        self.lengths = np.diff(self.edges)
+        self.height = float(d_bottom - d_top)
+        self.centroids = 0.5 * (self.edges[1:] + self.edges[:-1])
+        self.B = _segment_means(d, self.edges)
+        self.k_seg = spec.stiffness * self.lengths / self.height
+        a = math.radians(spec.azimuth_deg)
+        self.normal = (math.cos(a), math.sin(a))
+        self.radial = spec.mode == "radial"
+
+    @property
+    def n_segments(self) -> int:
+        return int(self.lengths.size)
+
+    def relative(self, u_x: np.ndarray, u_y: np.ndarray, u_s: np.ndarray, rot_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Segment-mean relative displacement (pile minus sleeve) along x and y."""
+        c = self.centroids
+        r_x = self.B @ u_x - (u_s[0] + rot_s[1] * c)
+        r_y = self.B @ u_y - (u_s[1] - rot_s[0] * c)
+        return r_x, r_y
+
+    def evaluate(
+        self,
+        u_x: np.ndarray,
+        u_y: np.ndarray,
+        u_s: np.ndarray,
+        rot_s: np.ndarray,
+        v_z: np.ndarray | None = None,
+        v_s: np.ndarray | None = None,
+    ) -> ContactState:
+        """Forces for pile node displacements ``u_x, u_y`` and sleeve motion ``u_s, rot_s`` (3,)."""
+        spec = self.spec
+        r_x, r_y = self.relative(u_x, u_y, u_s, rot_s)
+        g = spec.clearance
+        if self.radial:
+            rho = np.hypot(r_x, r_y)
+            pen = np.maximum(rho - g, 0.0)
+            # pen / rho -> 1 as rho -> 0 when g = 0; the product with r stays continuous
+            scale = np.divide(pen, rho, out=np.zeros_like(rho), where=rho > 0.0)
+            f_x = -self.k_seg * scale * r_x
+            f_y = -self.k_seg * scale * r_y
+        else:
+            nx, ny = self.normal
+            pen = np.maximum(nx * r_x + ny * r_y - g, 0.0)
+            f_x = -self.k_seg * pen * nx
+            f_y = -self.k_seg * pen * ny
+        f_n = self.k_seg * pen
+        q_x = self.B.T @ f_x
+        q_y = self.B.T @ f_y
+        if spec.friction > 0.0 and v_z is not None:
+            v_rel = self.B @ v_z - (0.0 if v_s is None else v_s[2])
+            f_z = -spec.friction * f_n * np.tanh(v_rel / spec.friction_velocity)
+            q_z = self.B.T @ f_z
+        else:
+            q_z = np.zeros_like(q_x)
+        d = self.depths
+        F = -np.array([q_x.sum(), q_y.sum(), q_z.sum()])
+        M = np.array([d @ q_y, -(d @ q_x), 0.0])
+        return ContactState(
+            q_x=q_x, q_y=q_y, q_z=q_z, F_sleeve=F, M_sleeve=M,
+            active=(pen > 0.0).astype(float), f_segment=f_n, energy=float(0.5 * np.sum(self.k_seg * pen**2)),
+        )
