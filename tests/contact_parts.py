@@ -32,12 +32,14 @@ class RigidSleeve(Component):
     omega_sleeve: np.ndarray = output_port(0.0, unit="rad/s", description="angular velocity", shape=(3,))
     impulse: np.ndarray = output_port(0.0, unit="N.s", description="impulse of F_sleeve", shape=(3,))
     angular_impulse: np.ndarray = output_port(0.0, unit="N.m.s", description="impulse of M_sleeve", shape=(3,))
+    E_kin: float = output_port(0.0, unit="J", description="kinetic energy at t_n - h/2 (leapfrog half-step velocities)")
 
     def setup(self, start_time: float = 0.0) -> None:
         super().setup(start_time)
         self._t = Leapfrog(np.zeros(3), np.array(self.v0, float))
         self._r = Leapfrog(np.zeros(3), np.zeros(3))
         self.v_sleeve = np.array(self.v0, float)
+        self.E_kin = 0.5 * self.m * float(self.v_sleeve @ self.v_sleeve)
 
     def do_step(self, t: float, h: float) -> None:
         self._t.step(np.array(self.F_sleeve), self.m, h)
@@ -46,6 +48,7 @@ class RigidSleeve(Component):
         self.angular_impulse = self.angular_impulse + h * self.M_sleeve
         self.u_sleeve, self.v_sleeve = self._t.x.copy(), self._t.velocity.copy()
         self.rot_sleeve, self.omega_sleeve = self._r.x.copy(), self._r.velocity.copy()
+        self.E_kin = 0.5 * self.m * float(self._t.v_half @ self._t.v_half) + 0.5 * self.J * float(self._r.v_half @ self._r.v_half)
 
 
 @component
