@@ -136,3 +136,21 @@ def test_energy_closes_with_damping_off(linear_run) -> None:
     W = r["contact.W_pile"] + r["contact.W_sleeve"]
     np.testing.assert_allclose(W, -(r["contact.E_spring"] - r["contact.E_spring"][0]), rtol=0, atol=1e-9 * E0)
 
+
+
+def test_energy_with_clearance_converges_at_second_order() -> None:
+    """Opening and closing springs: the discrete energy (spring energy averaged to t_n - h/2, where
+    pile and sleeve report theirs) closes to O(h^2); fitted over four steps."""
+    E0 = 0.5 * 2000.0 * (0.2**2 + 0.1**2)
+    hs = np.array([5e-5, 2.5e-5, 1.25e-5, 6.25e-6])
+    err = []
+    for h in hs:
+        r, _ = _pile_sleeve("radial", 1e-4, stop=0.01, h=float(h))
+        c = r["contact.in_contact"]
+        assert 0.2 < c.mean() < 0.9  # the springs open and close
+        U = r["contact.E_spring"]
+        E = r["pile.E_kin_lateral"][1:] + r["pile.E_strain_lateral"][1:] + r["sleeve.E_kin"][1:] + 0.5 * (U[1:] + U[:-1])
+        err.append(np.max(np.abs(E - E0)) / E0)
+    rate = np.polyfit(np.log(hs), np.log(err), 1)[0]
+    assert rate > 1.8
+    assert err[-1] < 2e-5

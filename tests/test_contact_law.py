@@ -154,3 +154,18 @@ def test_too_few_nodes_is_a_clear_error() -> None:
 
     with pytest.raises(SpecError, match="at least 2"):
         law(np.array([0.1]))
+
+
+def test_friction_is_regularised_coulomb_and_balanced() -> None:
+    mu, v_reg = 0.4, 1e-3
+    lw = law(stiffness=2.1e9, mode="radial", clearance=0.0, friction=mu, friction_velocity=v_reg)
+    u = np.full(4, 1e-4)  # uniform radial press: every segment closed, normal force k_s * 1e-4
+    for v_rel in (2e-2, -2e-2, 3e-4):
+        s = lw.evaluate(u, np.zeros(4), np.zeros(3), np.zeros(3), v_z=np.full(4, v_rel + 0.01), v_s=np.array([0, 0, 0.01]))
+        N = 2.1e9 * 1e-4
+        # total friction on the pile opposes the relative velocity: -mu N tanh(v_rel / v_reg)
+        assert s.q_z.sum() == pytest.approx(-mu * N * np.tanh(v_rel / v_reg), rel=1e-12)
+        assert s.F_sleeve[2] == pytest.approx(-s.q_z.sum(), rel=1e-15)
+        assert s.M_sleeve[2] == 0.0
+    off = law(stiffness=2.1e9).evaluate(u, np.zeros(4), np.zeros(3), np.zeros(3), v_z=np.ones(4), v_s=np.zeros(3))
+    np.testing.assert_array_equal(off.q_z, 0.0)  # default: no friction
