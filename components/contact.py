@@ -65,7 +65,7 @@ class Contact(Component):
     description = "Pile-sleeve contact: segment non-tension springs, radial with clearance or one-sided (thesis 3.70)"
 
     # ---------------------------------------------------------------- law
-    K: float = parameter(2.1e9, unit="N/m", description="total interaction stiffness over the sleeve height (per metre: K/sleeve_height)", validator=positive)
+    K: float = parameter(0.214e9, unit="N/m", description="total interaction stiffness over the sleeve height (per metre: K/sleeve_height); default from the shell model", validator=positive)
     mode: str = parameter("radial", description="'radial' (both planes, clearance) or 'one_sided' (thesis eq. 3.70)", validator=_mode_ok)
     clearance: float = parameter(0.0, unit="m", description="radial gap between pile and sleeve wall", validator=non_negative)
     azimuth: float = parameter(0.0, unit="deg", description="one_sided: direction of the wall the pile presses on, from x towards y", validator=finite)
