@@ -1,0 +1,664 @@
+"""The subsea template as data: a TOML file read into frozen records, meshed into a frame.
+
+Thesis "Structural vibrations induced by pile driving", sections 3.5 and 4.2, Appendix
+C.1-C.5; the shipped layout (``data/britannia_template.toml``) and every assumption in it
+are described in ``docs/template.md``.
+
+File format (all SI; global x, y horizontal, z down)::
+
+    [template]  name, default_sleeve, water_density (optional, 0: weight in air)
+    [material]  E, nu, rho
+    [section.NAME]  type = "plate_girder" (height, flange_width, flange_thickness,
+                    web_thickness) | "tube" (outer_diameter, wall)
+    [conductor.NAME]  outer_diameter, wall, height, ring_width, ring_thickness, rings,
+                      extra_mass   -> the rigid body's mass and rotary inertia
+    [node.NAME]  x, y, z, conductor
+    [[member]]  name, nodes = [A, B], section, offsets = [o_A, o_B] (m along the member
+                from each node centre, or [[ox, oy, oz], [...]] vectors), elements, ref (opt.)
+    [[jack]]  node, length (down, m), section, offset (m below the node centre), elements;
+              pinned at its base
+    [[accelerometer]]  name, node, position (m from the node centre), direction
+
+:func:`load_template` validates the whole file and raises one :class:`TemplateFileError`
+listing every bad entry (unknown node or section, missing field, zero-length member,
+offsets longer than the member, disconnected frame, mechanism), each by name.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from pathlib import Path
+from typing import Any
+
+import attrs
+import numpy as np
+import scipy.linalg as sla
+
+from .checks import SpecError
+from .frame import Element, Mesh, assemble, free_dofs, pinned, rigid_body_mass, subdivide
+from .modal import ModalIntegrator, craig_bampton, full_modes, rayleigh_coefficients
+from .sections import Material, Section, plate_girder, tube
+
+__all__ = [
+    "DEFAULT_TEMPLATE",
+    "TemplateFileError",
+    "Conductor",
+    "MemberSpec",
+    "JackSpec",
+    "Accelerometer",
+    "TemplateSpec",
+    "TemplateMesh",
+    "load_template",
+    "parse_template",
+    "TemplateModel",
+    "full_frequencies",
+]
+
+DEFAULT_TEMPLATE = Path(__file__).resolve().parent / "data" / "britannia_template.toml"
+
+_SECTION_FIELDS = {
+    "plate_girder": ("height", "flange_width", "flange_thickness", "web_thickness"),
+    "tube": ("outer_diameter", "wall"),
+}
+_CONDUCTOR_FIELDS = ("outer_diameter", "wall", "height")
+
+
+class TemplateFileError(SpecError):
+    """A template file with one or more bad entries; ``problems`` lists them."""
+
+    def __init__(self, source: str, problems: list[str]):
+        self.problems = list(problems)
+        lines = "\n  - ".join(problems)
+        super().__init__(f"template file {source}: {len(problems)} problem(s):\n  - {lines}")
+
+
+@attrs.frozen
+class Conductor:
+    """Rigid-body geometry: a vertical shell with ring stiffeners (thesis 3.5)."""
+
+    name: str
+    outer_diameter: float
+    wall: float
+    height: float
+    ring_width: float = 0.0
+    ring_thickness: float = 0.0
+    rings: int = 0
+    extra_mass: float = 0.0
+
+    def mass_properties(self, rho: float) -> tuple[float, np.ndarray]:
+        """Mass (kg) and principal moments about the centre along x, y, z (kg m2)."""
+        ro = self.outer_diameter / 2
+        ri = ro - self.wall
+        H = self.height
+        m = rho * math.pi * (ro**2 - ri**2) * H
+        Izz = m * (ro**2 + ri**2) / 2
+        Ixx = m * ((ro**2 + ri**2) / 4 + H**2 / 12)
+        if self.rings > 0 and self.ring_width > 0 and self.ring_thickness > 0:
+            R, t = ro + self.ring_width, self.ring_thickness
+            mr = rho * math.pi * (R**2 - ro**2) * t
+            zs = [0.0] if self.rings == 1 else np.linspace(-(H - t) / 2, (H - t) / 2, self.rings)
+            for z in zs:
+                m += mr
+                Izz += mr * (R**2 + ro**2) / 2
+                Ixx += mr * ((R**2 + ro**2) / 4 + t**2 / 12 + z**2)
+        m += self.extra_mass
+        return m, np.array([Ixx, Ixx, Izz])
+
+
+@attrs.frozen
+class MemberSpec:
+    name: str
+    a: str
+    b: str
+    section: str
+    offset_a: tuple[float, float, float]
+    offset_b: tuple[float, float, float]
+    elements: int
+    ref: tuple[float, float, float] | None = None
+
+
+@attrs.frozen
+class JackSpec:
+    node: str
+    length: float
+    section: str
+    offset: float
+    elements: int
+
+    @property
+    def base(self) -> str:
+        return f"{self.node}_base"
+
+
+@attrs.frozen
+class Accelerometer:
+    name: str
+    node: str
+    position: tuple[float, float, float]
+    direction: tuple[float, float, float]
+
+
+@attrs.frozen
+class TemplateMesh:
+    """A meshed template: the frame mesh plus where the named things are in it."""
+
+    mesh: Mesh
+    material: Material
+    node_index: dict  # name -> mesh node
+    member_elements: dict  # member name -> element indices
+
+
+@attrs.frozen
+class TemplateSpec:
+    """A validated template file."""
+
+    name: str
+    source: str
+    material: Material
+    sections: dict
+    conductors: dict
+    nodes: dict  # name -> (xyz array, conductor name)
+    members: tuple[MemberSpec, ...]
+    jacks: tuple[JackSpec, ...]
+    accelerometers: tuple[Accelerometer, ...]
+    default_sleeve: str
+    water_density: float = 0.0
+
+    @property
+    def node_names(self) -> tuple[str, ...]:
+        return tuple(self.nodes)
+
+    def body_mass(self, node: str) -> tuple[float, np.ndarray]:
+        return self.conductors[self.nodes[node][1]].mass_properties(self.material.rho)
+
+    def build_mesh(self, refinement: int = 1, warping: bool = False) -> TemplateMesh:
+        """Mesh the frame: each member into ``elements * refinement`` elements (C.5 step 4).
+
+        ``warping`` adds the member-level flange-bending torsion of plate-girder members.
+        """
+        if not (isinstance(refinement, (int, np.integer)) and refinement >= 1):
+            raise SpecError(f"TemplateSpec.build_mesh: refinement = {refinement!r}; expected an integer >= 1")
+        names = list(self.nodes)
+        coords = [np.asarray(self.nodes[n][0], float) for n in names]
+        index = {n: i for i, n in enumerate(names)}
+        bodies = {}
+        for n in names:
+            m, inertia = self.body_mass(n)
+            bodies[index[n]] = rigid_body_mass(m, inertia)
+        elements: list[Element] = []
+        member_elements: dict[str, list[int]] = {}
+        fixed: list[int] = []
+
+        def add_line(label: str, ia: int, ib: int, oa: np.ndarray, ob: np.ndarray, sec: Section, n: int,
+                     ref: Any) -> None:
+            pa, pb = coords[ia] + oa, coords[ib] + ob
+            inner = subdivide(pa, pb, n)
+            chain = [ia]
+            for k, p in enumerate(inner):
+                coords.append(p)
+                names.append(f"{label}#{k + 1}")
+                chain.append(len(coords) - 1)
+            chain.append(ib)
+            ids = []
+            for k in range(n):
+                o_i = oa if k == 0 else np.zeros(3)
+                o_j = ob if k == n - 1 else np.zeros(3)
+                elements.append(Element(chain[k], chain[k + 1], sec, tuple(o_i), tuple(o_j), ref, False, label))
+                ids.append(len(elements) - 1)
+            if warping and sec.Cw > 0:
+                elements.append(Element(ia, ib, sec, tuple(oa), tuple(ob), ref, True, label))
+            member_elements[label] = ids
+
+        for mspec in self.members:
+            add_line(mspec.name, index[mspec.a], index[mspec.b], np.asarray(mspec.offset_a),
+                     np.asarray(mspec.offset_b), self.sections[mspec.section], mspec.elements * refinement, mspec.ref)
+        for j in self.jacks:
+            top = index[j.node]
+            coords.append(coords[top] + np.array([0.0, 0.0, j.length]))
+            names.append(j.base)
+            base = len(coords) - 1
+            index[j.base] = base
+            add_line(f"jack {j.node}", top, base, np.array([0.0, 0.0, j.offset]), np.zeros(3),
+                     self.sections[j.section], j.elements * refinement, None)
+            fixed.extend(pinned(base))
+        mesh = Mesh(coords=np.array(coords), names=tuple(names), elements=tuple(elements), bodies=bodies,
+                    fixed=tuple(fixed))
+        return TemplateMesh(mesh=mesh, material=self.material, node_index=index, member_elements=member_elements)
+
+
+# --------------------------------------------------------------------------- parsing
+def load_template(path: str | Path | None = None) -> TemplateSpec:
+    """Read and validate a template file (default: the shipped Britannia layout)."""
+    p = Path(path) if path is not None else DEFAULT_TEMPLATE
+    try:
+        with open(p, "rb") as f:
+            data = tomllib.load(f)
+    except FileNotFoundError:
+        raise TemplateFileError(str(p), [f"no such file (the shipped template is {DEFAULT_TEMPLATE})"]) from None
+    except tomllib.TOMLDecodeError as exc:
+        raise TemplateFileError(str(p), [f"not valid TOML: {exc}"]) from None
+    return parse_template(data, str(p))
+
+
+def _num(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _vec(v: Any) -> bool:
+    return isinstance(v, list) and len(v) == 3 and all(_num(x) for x in v)
+
+
+def parse_template(data: dict, source: str = "<data>") -> TemplateSpec:
+    """Validate parsed TOML ``data``; one :class:`TemplateFileError` lists every problem."""
+    bad: list[str] = []
+    head = data.get("template", {})
+
+    # material
+    mat = data.get("material", {})
+    material = None
+    missing = [k for k in ("E", "nu", "rho") if k not in mat]
+    if missing:
+        bad.append(f"[material]: missing field(s) {', '.join(missing)} (E in Pa, nu, rho in kg/m3)")
+    else:
+        try:
+            material = Material(E=mat["E"], nu=mat["nu"], rho=mat["rho"])
+        except SpecError as exc:
+            bad.append(f"[material]: {exc}")
+    nu = float(mat.get("nu", 0.3)) if _num(mat.get("nu")) else 0.3
+
+    # sections
+    sections: dict[str, Section] = {}
+    for name, s in data.get("section", {}).items():
+        kind = s.get("type")
+        if kind not in _SECTION_FIELDS:
+            bad.append(f"section {name!r}: type = {kind!r}; expected one of {', '.join(_SECTION_FIELDS)}")
+            continue
+        missing = [k for k in _SECTION_FIELDS[kind] if k not in s]
+        if missing:
+            bad.append(f"section {name!r}: missing field(s) {', '.join(missing)} for type {kind!r}")
+            continue
+        try:
+            args = [s[k] for k in _SECTION_FIELDS[kind]]
+            sections[name] = (plate_girder if kind == "plate_girder" else tube)(*args, nu=nu, name=name)
+        except (SpecError, TypeError) as exc:
+            bad.append(f"section {name!r}: {exc}")
+
+    # conductors
+    conductors: dict[str, Conductor] = {}
+    for name, c in data.get("conductor", {}).items():
+        missing = [k for k in _CONDUCTOR_FIELDS if k not in c]
+        if missing:
+            bad.append(f"conductor {name!r}: missing field(s) {', '.join(missing)}")
+            continue
+        vals = {k: c.get(k, 0) for k in ("outer_diameter", "wall", "height", "ring_width", "ring_thickness",
+                                         "rings", "extra_mass")}
+        wrong = [k for k, v in vals.items() if not (_num(v) and v >= 0)]
+        if wrong or not (vals["outer_diameter"] > 0 and 0 < vals["wall"] <= vals["outer_diameter"] / 2
+                         and vals["height"] > 0):
+            bad.append(f"conductor {name!r}: invalid geometry {vals}; expected outer_diameter > 0, "
+                       f"0 < wall <= outer_diameter/2, height > 0 and non-negative ring sizes and extra_mass")
+            continue
+        vals["rings"] = int(vals["rings"])
+        conductors[name] = Conductor(name=name, **vals)
+
+    # nodes
+    nodes: dict[str, tuple[np.ndarray, str]] = {}
+    for name, n in data.get("node", {}).items():
+        missing = [k for k in ("x", "y", "z", "conductor") if k not in n]
+        if missing:
+            bad.append(f"node {name!r}: missing field(s) {', '.join(missing)}")
+            continue
+        if not all(_num(n[k]) for k in ("x", "y", "z")):
+            bad.append(f"node {name!r}: x, y, z must be finite numbers (m), got {[n[k] for k in 'xyz']}")
+            continue
+        if n["conductor"] not in conductors:
+            bad.append(f"node {name!r}: unknown conductor {n['conductor']!r}; defined: {', '.join(conductors) or 'none'}")
+            continue
+        nodes[name] = (np.array([n["x"], n["y"], n["z"]], float), n["conductor"])
+    if not nodes:
+        bad.append("no [node.*] entries")
+
+    def node_ok(entry: str, name: Any) -> bool:
+        if name in nodes:
+            return True
+        if name not in data.get("node", {}):  # a node with its own error is reported once
+            bad.append(f"{entry}: unknown node {name!r}")
+        return False
+
+    def section_ok(entry: str, name: Any) -> bool:
+        if name is None:
+            bad.append(f"{entry}: missing field 'section'")
+            return False
+        if name in sections:
+            return True
+        if name not in data.get("section", {}):
+            bad.append(f"{entry}: unknown section {name!r}; defined: {', '.join(sections) or 'none'}")
+        return False
+
+    # members
+    members: list[MemberSpec] = []
+    for k, m in enumerate(data.get("member", [])):
+        label = f"member {m.get('name', f'#{k + 1}')!r}"
+        ends = m.get("nodes")
+        if not (isinstance(ends, list) and len(ends) == 2):
+            bad.append(f"{label}: 'nodes' must be a pair of node names, got {ends!r}")
+            continue
+        ok = node_ok(label, ends[0]) & node_ok(label, ends[1]) & section_ok(label, m.get("section"))
+        n_el = m.get("elements", 1)
+        if not (isinstance(n_el, int) and not isinstance(n_el, bool) and n_el >= 1):
+            bad.append(f"{label}: elements = {n_el!r}; expected an integer >= 1")
+            ok = False
+        if not ok:
+            continue
+        pa, pb = nodes[ends[0]][0], nodes[ends[1]][0]
+        d = pb - pa
+        L = float(np.linalg.norm(d))
+        if L == 0:
+            bad.append(f"{label}: zero length (nodes {ends[0]!r} and {ends[1]!r} coincide)")
+            continue
+        ex = d / L
+        offs = m.get("offsets", [0.0, 0.0])
+        if not (isinstance(offs, list) and len(offs) == 2 and all(_num(o) or _vec(o) for o in offs)):
+            bad.append(f"{label}: offsets = {offs!r}; expected [o_a, o_b] in m along the member, or two [x, y, z] vectors")
+            continue
+        oa = ex * offs[0] if _num(offs[0]) else np.asarray(offs[0], float)
+        ob = -ex * offs[1] if _num(offs[1]) else np.asarray(offs[1], float)
+        clear = float(np.dot((pb + ob) - (pa + oa), ex))
+        if clear <= 0:
+            bad.append(f"{label}: offsets {offs!r} are larger than the member: centre distance {L:.4g} m leaves "
+                       f"{clear:.4g} m of beam; expected offsets summing to less than {L:.4g} m")
+            continue
+        ref = m.get("ref")
+        if ref is not None and not _vec(ref):
+            bad.append(f"{label}: ref = {ref!r}; expected a vector [x, y, z]")
+            continue
+        members.append(MemberSpec(str(m.get("name", f"#{k + 1}")), ends[0], ends[1], m["section"], tuple(oa),
+                                  tuple(ob), n_el, None if ref is None else tuple(float(r) for r in ref)))
+    names = [m.name for m in members]
+    for dup in sorted({n for n in names if names.count(n) > 1}):
+        bad.append(f"member {dup!r}: name used more than once")
+
+    # jacks
+    jacks: list[JackSpec] = []
+    for k, j in enumerate(data.get("jack", [])):
+        label = f"jack #{k + 1} ({j.get('node', '?')})"
+        ok = node_ok(label, j.get("node")) & section_ok(label, j.get("section"))
+        length, off, n_el = j.get("length"), j.get("offset", 0.0), j.get("elements", 1)
+        if not (_num(length) and length > 0):
+            bad.append(f"{label}: length = {length!r}; expected a number > 0 (m, downwards)")
+            ok = False
+        elif not (_num(off) and 0 <= off < length):
+            bad.append(f"{label}: offset = {off!r} m is larger than the jack; expected 0 <= offset < length = {length!r} m")
+            ok = False
+        if not (isinstance(n_el, int) and not isinstance(n_el, bool) and n_el >= 1):
+            bad.append(f"{label}: elements = {n_el!r}; expected an integer >= 1")
+            ok = False
+        if ok:
+            jacks.append(JackSpec(j["node"], float(length), j["section"], float(off), n_el))
+
+    # accelerometers
+    accels: list[Accelerometer] = []
+    for k, a in enumerate(data.get("accelerometer", [])):
+        label = f"accelerometer {a.get('name', f'#{k + 1}')!r}"
+        ok = node_ok(label, a.get("node"))
+        pos, dirn = a.get("position", [0.0, 0.0, 0.0]), a.get("direction")
+        if not _vec(pos):
+            bad.append(f"{label}: position = {pos!r}; expected [x, y, z] in m from the node centre")
+            ok = False
+        if not (_vec(dirn) and np.linalg.norm(dirn) > 0):
+            bad.append(f"{label}: direction = {dirn!r}; expected a non-zero vector [x, y, z]")
+            ok = False
+        if ok:
+            u = np.asarray(dirn, float) / np.linalg.norm(dirn)
+            accels.append(Accelerometer(str(a.get("name", f"#{k + 1}")), a["node"], tuple(pos), tuple(u)))
+
+    default_sleeve = head.get("default_sleeve", "")
+    if default_sleeve and default_sleeve not in nodes:
+        bad.append(f"[template]: default_sleeve = {default_sleeve!r} is not a node")
+    water = head.get("water_density", 0.0)
+    if not (_num(water) and water >= 0):
+        bad.append(f"[template]: water_density = {water!r}; expected a number >= 0 (kg/m3)")
+        water = 0.0
+
+    # connectivity (only meaningful when the entries themselves are fine)
+    if nodes and not bad:
+        import networkx as nx
+
+        g = nx.Graph()
+        g.add_nodes_from(nodes)
+        g.add_edges_from((m.a, m.b) for m in members)
+        parts = sorted((sorted(c) for c in nx.connected_components(g)), key=len, reverse=True)
+        if len(parts) > 1:
+            rest = "; ".join(", ".join(c) for c in parts[1:])
+            bad.append(f"frame is disconnected: {rest} not joined to {parts[0][0]} and the rest (add members)")
+        held = {j.node for j in jacks}
+        for part in parts:
+            if not held & set(part):
+                bad.append(f"frame part {', '.join(part)} has no jack (no support): it is a mechanism")
+    if bad:
+        raise TemplateFileError(source, bad)
+
+    spec = TemplateSpec(
+        name=str(head.get("name", Path(source).stem)), source=source, material=material, sections=sections,
+        conductors=conductors, nodes=nodes, members=tuple(members), jacks=tuple(jacks),
+        accelerometers=tuple(accels), default_sleeve=default_sleeve or next(iter(nodes)), water_density=float(water),
+    )
+    problem = _mechanism(spec)
+    if problem:
+        raise TemplateFileError(source, [problem])
+    return spec
+
+
+def _mechanism(spec: TemplateSpec) -> str | None:
+    """Describe a zero-stiffness mode of the supported frame, or None."""
+    tm = spec.build_mesh(1)
+    mats = assemble(tm.mesh, tm.material)
+    free = free_dofs(tm.mesh)
+    K = mats.K[free][:, free].toarray()
+    d = np.sqrt(np.abs(np.diag(K)))
+    d[d == 0] = 1.0
+    Ks = K / d[:, None] / d[None, :]
+    w, v = np.linalg.eigh(Ks)
+    if w[0] > 1e-10 * w[-1]:
+        return None
+    mode = np.zeros(tm.mesh.n_dof)
+    mode[free] = v[:, 0] / d
+    dof = int(np.argmax(np.abs(mode)))
+    node = tm.mesh.names[dof // 6]
+    what = ("ux", "uy", "uz", "rx", "ry", "rz")[dof % 6]
+    return (f"frame is a mechanism: a zero-stiffness mode moves mostly {what} of {node!r} "
+            f"(stiffness ratio {w[0] / w[-1]:.2e}); add a member or a support there")
+
+
+# --------------------------------------------------------------------------- dynamics
+def _frame_options(rayleigh_love: bool, rotary_inertia: bool) -> dict[str, bool]:
+    return {"rayleigh_love": bool(rayleigh_love), "rotary_inertia": bool(rotary_inertia)}
+
+
+class TemplateModel:
+    """The template's dynamics: assembled frame, modal basis, integrator, sleeve ports' maths.
+
+    Build with ``TemplateModel(load_template(path), sleeves=("SP2",))``; the call sequence is
+    ``initialise(loads)`` (static state under self-weight and the sleeve loads), then per
+    macro step ``step(h, loads)`` with the loads at t_n.  ``loads`` is an array of shape
+    (n_sleeves, 6): force (N) and moment (N m) on each coupled sleeve about its reference
+    point (the node centre, at the sleeve's mid-height), global axes.
+
+    ``reduction``: ``"craig_bampton"`` (default; boundary = the coupled sleeves' 6 DOFs each,
+    fixed-interface modes up to ``cutoff_hz``, plus the self-weight deflection as a Ritz
+    vector) or ``"none"`` (every mode of the meshed frame).  ``damping``: ``None`` or
+    ``(f1, f2, zeta1, zeta2)`` for Rayleigh damping.  ``g``: gravity (m/s2, along +z);
+    the weight is buoyant by the file's ``water_density``.
+    """
+
+    def __init__(self, spec: TemplateSpec, *, sleeves: tuple[str, ...] | list[str] | None = None, refinement: int = 1,
+                 reduction: str = "craig_bampton", cutoff_hz: float = 2000.0,
+                 damping: tuple[float, float, float, float] | None = None, g: float = 9.81,
+                 warping: bool = False, rayleigh_love: bool = True, rotary_inertia: bool = True):
+        self.spec = spec
+        sleeves = tuple(sleeves) if sleeves else (spec.default_sleeve,)
+        unknown = [s for s in sleeves if s not in spec.nodes]
+        if unknown:
+            raise SpecError(f"TemplateModel: sleeve(s) {unknown} are not nodes of {spec.source}; nodes are "
+                            f"{', '.join(spec.nodes)}")
+        if reduction not in ("craig_bampton", "none"):
+            raise SpecError(f"TemplateModel: reduction = {reduction!r}; expected 'craig_bampton' or 'none'")
+        self.sleeves = sleeves
+        self.tm = spec.build_mesh(refinement, warping=warping)
+        mesh = self.tm.mesh
+        mats = assemble(mesh, spec.material, **_frame_options(rayleigh_love, rotary_inertia))
+        self.M, self.K = mats.M, mats.K
+        self.free = free_dofs(mesh)
+        pos = -np.ones(mesh.n_dof, int)
+        pos[self.free] = np.arange(len(self.free))
+        self._pos = pos  # global DOF -> free index (-1: held)
+        Mf = self.M[self.free][:, self.free].toarray()
+        Kf = self.K[self.free][:, self.free].toarray()
+        # self-weight: M times a unit translation along z, buoyant
+        ez = np.zeros(mesh.n_dof)
+        ez[2::6] = 1.0
+        factor = 1.0 - spec.water_density / spec.material.rho
+        self.f_gravity = g * factor * (self.M @ ez)[self.free]
+        self.boundary = np.concatenate([self.dofs(s) for s in sleeves])
+        if reduction == "none":
+            self.basis = full_modes(Mf, Kf)
+        else:
+            u_g = sla.solve(Kf, self.f_gravity, assume_a="pos") if g != 0 else None
+            self.basis = craig_bampton(Mf, Kf, self.boundary, cutoff_hz, ritz=[u_g] if u_g is not None else None)
+        self.phi = self.basis.phi
+        self.omega = self.basis.omega
+        self.fg_modal = self.phi.T @ self.f_gravity
+        self._Gb = self.phi[self.boundary, :]  # (6 n_sleeves, m): sleeve DOFs from modal coordinates
+        alpha, beta = rayleigh_coefficients(*damping) if damping else (0.0, 0.0)
+        self.alpha, self.beta = alpha, beta
+        self.integ = ModalIntegrator(self.omega, alpha, beta)
+        self._h = 0.0
+        acc = [self.point_row(a.node, np.asarray(a.position), np.asarray(a.direction)) for a in spec.accelerometers]
+        self._C_acc = np.array(acc).reshape(len(acc), self.phi.shape[1])
+        self.W_sleeve = 0.0
+        self.W_gravity = 0.0
+        self.integ.start(np.zeros(len(self.omega)))
+
+    # ------------------------------------------------------------------ topology helpers
+    def dofs(self, node: str) -> np.ndarray:
+        """Free-DOF indices of a named node's six DOFs."""
+        g = 6 * self.tm.node_index[node] + np.arange(6)
+        p = self._pos[g]
+        if np.any(p < 0):
+            raise SpecError(f"TemplateModel: node {node!r} has supported DOFs; it cannot be a coupled sleeve")
+        return p
+
+    def point_row(self, node: str, r: np.ndarray, d: np.ndarray) -> np.ndarray:
+        """Modal row giving the motion along ``d`` of the point ``r`` (m) from the node's centre:
+        ``d . (u + theta x r) = d . u + (r x d) . theta`` (rigid body, small rotations)."""
+        row = np.concatenate([d, np.cross(r, d)])
+        return row @ self.phi[self.dofs(node), :]
+
+    @property
+    def n_modes(self) -> int:
+        return len(self.omega)
+
+    # ------------------------------------------------------------------ loads and statics
+    def _modal_load(self, loads: np.ndarray) -> np.ndarray:
+        return self._Gb.T @ np.asarray(loads, float).reshape(-1)
+
+    def static_full(self, loads: np.ndarray | None = None, gravity: bool = True) -> np.ndarray:
+        """Static displacement of every mesh DOF (full model, sparse solve; held DOFs 0)."""
+        import scipy.sparse.linalg as spla
+
+        f = self.f_gravity.copy() if gravity else np.zeros(len(self.free))
+        if loads is not None:
+            f[self.boundary] += np.asarray(loads, float).reshape(-1)
+        u = np.zeros(self.tm.mesh.n_dof)
+        u[self.free] = spla.spsolve(self.K[self.free][:, self.free].tocsc(), f)
+        return u
+
+    def initialise(self, loads: np.ndarray | None = None) -> None:
+        """Start at rest in static equilibrium under self-weight and ``loads`` (shape (n_sleeves, 6))."""
+        f = self.fg_modal.copy()
+        if loads is not None:
+            f += self._modal_load(loads)
+        q0 = np.zeros_like(f)
+        nz = self.omega > 0
+        q0[nz] = f[nz] / self.omega[nz] ** 2
+        self.integ.start(q0)
+        self.W_sleeve = 0.0
+        self.W_gravity = 0.0
+
+    # ------------------------------------------------------------------ dynamics
+    def max_step(self) -> float:
+        return self.integ.max_step()
+
+    def step(self, h: float, loads: np.ndarray) -> None:
+        """Advance t_n -> t_n + h with the sleeve loads at t_n."""
+        fs = self._modal_load(loads)
+        dq = self.integ.step(fs + self.fg_modal, h)
+        self.W_sleeve += float(fs @ dq)
+        self.W_gravity += float(self.fg_modal @ dq)
+        self._h = h
+
+    def sleeve_displacement(self) -> np.ndarray:
+        """(n_sleeves, 6): translations (m) and rotations (rad) of the coupled sleeves at t_n."""
+        return (self._Gb @ self.integ.q).reshape(-1, 6)
+
+    def sleeve_velocity(self) -> np.ndarray:
+        return (self._Gb @ self.integ.velocity()).reshape(-1, 6)
+
+    def modal_acceleration(self, loads: np.ndarray) -> np.ndarray:
+        return self.integ.acceleration(self._modal_load(loads) + self.fg_modal, self._h)
+
+    def sleeve_acceleration(self, loads: np.ndarray) -> np.ndarray:
+        """(n_sleeves, 6) accelerations at t_n under the loads at t_n (as the next step uses them)."""
+        return (self._Gb @ self.modal_acceleration(loads)).reshape(-1, 6)
+
+    def accelerometers(self, loads: np.ndarray) -> np.ndarray:
+        """Readings (m/s2) of the file's accelerometers at t_n."""
+        return self._C_acc @ self.modal_acceleration(loads)
+
+    def displacement(self) -> np.ndarray:
+        """Every mesh DOF at t_n (held DOFs 0)."""
+        u = np.zeros(self.tm.mesh.n_dof)
+        u[self.free] = self.phi @ self.integ.q
+        return u
+
+    # ------------------------------------------------------------------ energies
+    @property
+    def E_kin(self) -> float:
+        """Kinetic energy of the scheme at t_n - h/2 (J)."""
+        return self.integ.E_kin
+
+    @property
+    def E_strain(self) -> float:
+        """Strain energy ``1/2 q_{n-1} K q_n`` (J), including the static deflection's."""
+        return self.integ.E_strain
+
+    @property
+    def W_damp(self) -> float:
+        return self.integ.W_damp
+
+    def energy_residual(self, E_strain0: float) -> float:
+        """``E_kin + E_strain - E_strain0 - W_sleeve - W_gravity + W_damp``: zero when energy closes."""
+        return self.E_kin + self.E_strain - E_strain0 - self.W_sleeve - self.W_gravity + self.W_damp
+
+    # ------------------------------------------------------------------ frequencies and state
+    def natural_frequencies(self, n: int | None = None) -> np.ndarray:
+        """Natural frequencies (Hz) of the model being integrated (reduced or full)."""
+        f = np.sort(self.omega) / (2 * math.pi)
+        return f if n is None else f[:n]
+
+    def state(self) -> dict[str, Any]:
+        return {"integ": self.integ.state(), "W_sleeve": self.W_sleeve, "W_gravity": self.W_gravity, "h": self._h}
+
+    def set_state(self, s: dict[str, Any]) -> None:
+        self.integ.set_state(s["integ"])
+        self.W_sleeve, self.W_gravity, self._h = s["W_sleeve"], s["W_gravity"], s["h"]
+
+
+def full_frequencies(spec: TemplateSpec, refinement: int = 1, supported: bool = True, **options: bool) -> np.ndarray:
+    """Natural frequencies (Hz) of the meshed frame, all modes (dense eigen-solution)."""
+    tm = spec.build_mesh(refinement)
+    mats = assemble(tm.mesh, spec.material, **options)
+    idx = free_dofs(tm.mesh) if supported else np.arange(tm.mesh.n_dof)
+    w2 = sla.eigh(mats.K[idx][:, idx].toarray(), mats.M[idx][:, idx].toarray(), eigvals_only=True)
+    return np.sign(w2) * np.sqrt(np.abs(w2)) / (2 * math.pi)
