@@ -109,12 +109,14 @@ def _bending(L: float, EI: float, rhoA: float, rhoI: float, phi: float) -> tuple
 
 
 def beam_matrices(L: float, section: Section, material: Material, *, rayleigh_love: bool = True,
-                  rotary_inertia: bool = True) -> tuple[np.ndarray, np.ndarray]:
+                  rotary_inertia: bool = True, shear: bool = True) -> tuple[np.ndarray, np.ndarray]:
     """Local 12x12 stiffness and consistent mass of one element of length ``L`` (m).
 
     DOF order ``u1 v1 w1 tx1 ty1 tz1 u2 v2 w2 tx2 ty2 tz2`` in the element axes.
     ``rayleigh_love`` switches the axial lateral-contraction inertia (eq. 3.64) and
-    ``rotary_inertia`` the bending rotary inertia (Timoshenko's ``rho I``); both on by default.
+    ``rotary_inertia`` the bending rotary inertia (Timoshenko's ``rho I``) and ``shear`` the
+    shear deformation (off: ``phi = 0``, Rayleigh or, without rotary inertia, Euler-Bernoulli
+    beams); all on by default.
     """
     if not (math.isfinite(L) and L > 0):
         raise SpecError(f"beam_matrices: L = {L!r} m; expected a finite number > 0")
@@ -131,13 +133,14 @@ def beam_matrices(L: float, section: Section, material: Material, *, rayleigh_lo
     K[i] = G * section.J / L * ax
     M[i] = rho * section.Ip * L / 6 * two
     # x-y plane: v with rz = dv/dx; shear along y
-    phi_y = 12 * E * section.Iz / (section.kappa_y * G * A * L * L)
+    on = 1.0 if shear else 0.0
+    phi_y = on * 12 * E * section.Iz / (section.kappa_y * G * A * L * L)
     k, m = _bending(L, E * section.Iz, rho * A, rho * section.Iz if rotary_inertia else 0.0, phi_y)
     i = np.ix_([1, 5, 7, 11], [1, 5, 7, 11])
     K[i] = k
     M[i] = m
     # x-z plane: w with ry = -dw/dx; shear along z
-    phi_z = 12 * E * section.Iy / (section.kappa_z * G * A * L * L)
+    phi_z = on * 12 * E * section.Iy / (section.kappa_z * G * A * L * L)
     k, m = _bending(L, E * section.Iy, rho * A, rho * section.Iy if rotary_inertia else 0.0, phi_z)
     s = np.array([1.0, -1.0, 1.0, -1.0])
     i = np.ix_([2, 4, 8, 10], [2, 4, 8, 10])

@@ -421,8 +421,8 @@ def parse_template(data: dict, source: str = "<data>") -> TemplateSpec:
         bad.append(f"[template]: water_density = {water!r}; expected a number >= 0 (kg/m3)")
         water = 0.0
 
-    # connectivity (only meaningful when the entries themselves are fine)
-    if nodes and not bad:
+    # connectivity of the valid entries (a member dropped above is already reported)
+    if nodes:
         import networkx as nx
 
         g = nx.Graph()
