@@ -39,8 +39,19 @@ __all__ = ["Template"]
 _ACC = ("F_sleeve", "M_sleeve")
 
 
-@functools.lru_cache(maxsize=8)
 def _spec(path: str) -> Any:
+    """The validated file (cached per path and modification time: port shapes ask often)."""
+    import os
+
+    try:
+        stamp = os.stat(path).st_mtime_ns if path else 0
+    except OSError:
+        stamp = -1
+    return _load(path, stamp)
+
+
+@functools.lru_cache(maxsize=8)
+def _load(path: str, stamp: int) -> Any:
     from structural.template_model import load_template
 
     return load_template(path or None)

@@ -234,12 +234,9 @@ def test_component_ports_and_energy_closure() -> None:
     r = run(t)
     E = r["dut.E_kin"] + r["dut.E_strain"] - r["dut.E_strain"][0] - r["dut.W_sleeve"] - r["dut.W_gravity"]
     assert np.abs(E).max() <= 1e-6 * r["dut.W_sleeve"].max()
-    # the accelerometer along x at a point above the centre reads a_x + (alpha x r)_x
-    acc, a, alpha = r["dut.a_accel"], r["dut.a_sleeve"], None
-    assert np.abs(acc).max() > 1.0 and np.abs(a).max() > 1.0
-    # velocity integrates the scheme's accelerations
+    assert np.abs(r["dut.a_accel"]).max() > 1.0 and np.abs(r["dut.a_sleeve"]).max() > 1.0
     v = r["dut.v_sleeve"]
-    assert np.abs(v[0]).max() == 0.0 and np.abs(v).max() > 1e-4
+    assert np.abs(v[0]).max() == 0.0 and np.abs(v).max() > 1e-4  # at rest at t = 0, then loaded
 
 
 def test_component_accelerometer_matches_rigid_body_kinematics() -> None:

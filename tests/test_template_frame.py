@@ -188,3 +188,22 @@ def test_member_with_offsets_equals_the_member_with_explicit_rigid_bodies() -> N
     th = np.array([1e-3, -2e-3, 5e-4])
     u = T @ np.r_[np.zeros(3), th, np.zeros(6)]
     np.testing.assert_allclose(u[6:9], np.cross(th, oa), rtol=1e-14)
+
+
+@pytest.mark.parametrize("n", [1, 3])
+def test_flange_bending_torsion_is_a_member_term_independent_of_subdivision(n: int) -> None:
+    from structural.sections import plate_girder
+
+    girder = plate_girder(1.5, 0.6, 0.05, 0.04)
+    L, T = 2.6, 1e5
+    mesh, _ = _line(L, n, girder)
+    mesh = Mesh(coords=mesh.coords, names=mesh.names,
+                elements=mesh.elements + (Element(0, n, girder, warping=True),), fixed=tuple(range(6)))
+    mats = assemble(mesh, STEEL)
+    free = free_dofs(mesh)
+    f = np.zeros(mesh.n_dof)
+    f[6 * n + 3] = T
+    u = np.zeros(mesh.n_dof)
+    u[free] = np.linalg.solve(mats.K[free][:, free].toarray(), f[free])
+    k = STEEL.G * girder.J / L + 12 * STEEL.E * girder.Cw / L**3  # eq. C.41: GJ/L + 6 E I_fl h^2 / L^3
+    assert T / u[6 * n + 3] == pytest.approx(k, rel=1e-12)
