@@ -98,6 +98,14 @@ def test_supported_frame_is_positive_definite_and_free_frame_has_six_rigid_modes
     assert np.sort(np.abs(f_free))[6] > 0.5
 
 
+def test_member_subdivision_converges_from_above(spec) -> None:
+    f = [full_frequencies(spec, refinement=r)[:6] for r in (1, 2, 3)]
+    # consistent mass: finer meshes lower every frequency, by less each time
+    assert np.all(f[1] <= f[0] * (1 + 1e-12)) and np.all(f[2] <= f[1] * (1 + 1e-12))
+    assert np.all(np.abs(f[2] - f[1]) < 0.5 * np.abs(f[1] - f[0]))
+    assert np.abs(f[2] / f[0] - 1).max() < 2e-3  # the shipped 2 elements per member suffice for these
+
+
 # ------------------------------------------------------------------ statics and start
 def test_initial_state_is_the_full_static_deflection_and_nothing_moves(spec) -> None:
     load = np.array([[2e5, -1e5, 3e5, 1e4, -2e4, 5e3]])
