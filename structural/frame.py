@@ -64,6 +64,8 @@ __all__ = [
     "assemble",
     "pinned",
     "free_dofs",
+    "element_global",
+    "subdivide",
 ]
 
 DOF_PER_NODE = 6
@@ -223,7 +225,7 @@ class Element:
     offset_i: tuple[float, float, float] = (0.0, 0.0, 0.0)
     offset_j: tuple[float, float, float] = (0.0, 0.0, 0.0)
     ref: tuple[float, float, float] | None = None
-    #: extra local stiffness of the element (e.g. the member-level warping term); no mass
+    #: True: this entry is a member's flange-bending torsion term (stiffness only), not a beam element
     warping: bool = False
     member: str = ""
 
