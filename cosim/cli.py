@@ -5,6 +5,10 @@
     cosim inspect FMU-or-module:Class
     cosim graph SCENARIO [-o picture.png]
     cosim list
+    cosim <plugin command> ...   (added by applications through the cosim.commands entry points)
+
+Scenarios are the ones applications register (entry-point group cosim.scenarios) or any
+``module:attribute`` naming a Scenario record.
 """
 
 from __future__ import annotations
@@ -197,18 +201,38 @@ def draw_graph(system: Any, path: Path) -> Path:
 
 
 def cmd_list(args: argparse.Namespace) -> int:
-    from .scenario import list_scenarios, load_scenario
+    from .scenario import list_scenarios, load_scenario, nothing_registered
 
-    for name in list_scenarios():
-        print(f"{name:16s} {load_scenario(name).description}")
+    names = list_scenarios()
+    if not names:
+        raise nothing_registered("no scenarios to list")
+    for name in names:
+        scenario = load_scenario(name)
+        print(f"{name:16s} {scenario.description}" + ("  [default]" if scenario.default else ""))
     return 0
+
+
+def add_plugin_commands(sub: Any) -> None:
+    """Let each ``cosim.commands`` entry point add its subcommand: ``register(subparsers)``.
+
+    A plugin that fails to load is reported on stderr; the other commands keep working.
+    """
+    from .registry import COMMAND_GROUP, entry_points
+
+    for ep in entry_points(COMMAND_GROUP):
+        try:
+            register = ep.load()
+            register(sub)
+        except Exception as exc:  # a broken plugin must not take the built-in commands down
+            print(f"cosim: warning: command plugin {ep.name} = {ep.value!r} not available: "
+                  f"{type(exc).__name__}: {exc}", file=sys.stderr)
 
 
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="cosim", description="pilecosim co-simulation command line")
     sub = ap.add_subparsers(dest="command", required=True)
-    r = sub.add_parser("run", help="run a scenario (default: the single-blow scenario)")
-    r.add_argument("scenario", nargs="?", default=None)
+    r = sub.add_parser("run", help="run a scenario (default: the one its application marks default)")
+    r.add_argument("scenario", nargs="?", default=None, help="registered name (see cosim list) or module:attribute")
     r.add_argument("--param", "-p", action="append", metavar="comp.name=value", help="component parameter or scenario option")
     r.add_argument("--stop", type=float, help="stop time [s]")
     r.add_argument("--step", type=float, help="macro step [s]")
@@ -230,11 +254,12 @@ def build_parser() -> argparse.ArgumentParser:
     i.add_argument("target", metavar="FMU-or-module:Class")
     i.set_defaults(func=cmd_inspect)
     g = sub.add_parser("graph", help="print and draw a scenario's wiring")
-    g.add_argument("scenario")
+    g.add_argument("scenario", help="registered name or module:attribute")
     g.add_argument("-o", "--output", help="picture file (.png)")
     g.set_defaults(func=cmd_graph)
     ls = sub.add_parser("list", help="list scenarios")
     ls.set_defaults(func=cmd_list)
+    add_plugin_commands(sub)
     return ap
 
 
@@ -247,6 +272,10 @@ def main(argv: list[str] | None = None) -> int:
     from .errors import CosimError
 
     args = build_parser().parse_args(argv)
+    if not callable(getattr(args, "func", None)):
+        print(f"cosim: command {args.command!r} has no handler: its register() must call "
+              "set_defaults(func=...) on the subparser it adds", file=sys.stderr)
+        return 2
     with warnings.catch_warnings():
         warnings.simplefilter("default")
         warnings.showwarning = _show_warning

@@ -5,10 +5,14 @@ import pytest
 from cosim import Result
 from cosim.cli import main
 
+#: named by spec, so these tests run whether or not the project is installed (the names
+#: registered as entry points are tested in test_registry.py)
+TWO_MASS = "scenarios.two_mass:SCENARIO"
+
 
 def test_run_writes_result_and_plot(tmp_path, capsys):
     out = tmp_path / "osc.npz"
-    code = main(["run", "two_mass", "-p", "spring.k=50", "-p", "m_b=3.0", "--stop", "1.0", "--step", "0.002",
+    code = main(["run", TWO_MASS, "-p", "spring.k=50", "-p", "m_b=3.0", "--stop", "1.0", "--step", "0.002",
                  "-o", str(out), "--no-progress"])
     assert code == 0
     r = Result.load(out)
@@ -20,23 +24,25 @@ def test_run_writes_result_and_plot(tmp_path, capsys):
 
 
 def test_run_reports_bad_parameters_clearly(tmp_path, capsys):
-    assert main(["run", "two_mass", "-p", "spring.k=-5", "-o", str(tmp_path / "x.npz")]) == 2
+    assert main(["run", TWO_MASS, "-p", "spring.k=-5", "-o", str(tmp_path / "x.npz")]) == 2
     err = capsys.readouterr().err
     assert "spring" in err and "'k'" in err and "-5" in err and "> 0" in err
-    assert main(["run", "two_mass", "-p", "stiffness=5", "-o", str(tmp_path / "x.npz")]) == 2
+    assert main(["run", TWO_MASS, "-p", "stiffness=5", "-o", str(tmp_path / "x.npz")]) == 2
     assert "unknown option(s) 'stiffness'" in capsys.readouterr().err
-    assert main(["run", "two_mas"]) == 2
-    assert "did you mean two_mass" in capsys.readouterr().err
+    assert main(["run", "scenarios.two_mass:SCENARI"]) == 2
+    assert "module 'scenarios.two_mass' has no attribute 'SCENARI'" in capsys.readouterr().err
+    assert main(["run", "scenarios.two_mass:build"]) == 2
+    assert "is function, not a cosim.scenario.Scenario record" in capsys.readouterr().err
 
 
 def test_run_stop_not_multiple_of_step(tmp_path, capsys):
-    assert main(["run", "two_mass", "--stop", "1.0005", "--step", "0.001", "-o", str(tmp_path / "x.npz")]) == 2
+    assert main(["run", TWO_MASS, "--stop", "1.0005", "--step", "0.001", "-o", str(tmp_path / "x.npz")]) == 2
     assert "not a whole number of steps" in capsys.readouterr().err
 
 
 def test_graph_prints_wiring_and_draws_it(tmp_path, capsys):
     pic = tmp_path / "g.png"
-    assert main(["graph", "two_mass", "-o", str(pic)]) == 0
+    assert main(["graph", TWO_MASS, "-o", str(pic)]) == 0
     text = capsys.readouterr().out
     assert "spring.F_a -> a.F" in text and "a.x -> spring.x_a" in text
     assert pic.stat().st_size > 10_000
@@ -49,11 +55,6 @@ def test_inspect_native_component(capsys):
     assert "output" in line and "N" in line and "x_a,x_b,v_a,v_b" in line
     line = next(l for l in text.splitlines() if l.startswith("c "))
     assert "parameter" in line and "N.s/m" in line
-
-
-def test_list_shows_scenarios(capsys):
-    assert main(["list"]) == 0
-    assert "two_mass" in capsys.readouterr().out
 
 
 @pytest.mark.parametrize("fmi", ["2", "3"])
@@ -81,7 +82,7 @@ def test_run_param_values_true_false_and_bad_numbers(tmp_path, capsys):
 
     assert _value("false") is False and _value("True") is True and _value("1e-3") == 1e-3
     assert _value("abc") == "abc"
-    assert main(["run", "two_mass", "-p", "spring.k=abc", "--stop", "0.01", "--step", "0.001",
+    assert main(["run", TWO_MASS, "-p", "spring.k=abc", "--stop", "0.01", "--step", "0.001",
                  "-o", str(tmp_path / "x.npz"), "--no-plot", "--no-progress"]) == 2
     err = capsys.readouterr().err
     assert "spring" in err and "'k'" in err and "'abc'" in err
@@ -91,26 +92,26 @@ def test_run_output_to_a_directory_writes_the_scenario_file_inside(tmp_path, cap
     d = tmp_path / "results"
     d.mkdir()
     for out in (str(d), str(d) + "/"):
-        assert main(["run", "two_mass", "--stop", "0.01", "--step", "0.001", "-o", out,
+        assert main(["run", TWO_MASS, "--stop", "0.01", "--step", "0.001", "-o", out,
                      "--no-plot", "--no-progress"]) == 0
         assert Result.load(d / "two_mass.npz").status == "completed"
     new = tmp_path / "new_dir"
-    assert main(["run", "two_mass", "--stop", "0.01", "--step", "0.001", "-o", str(new) + "/",
+    assert main(["run", TWO_MASS, "--stop", "0.01", "--step", "0.001", "-o", str(new) + "/",
                  "--no-plot", "--no-progress"]) == 0
     assert (new / "two_mass.npz").is_file()
 
 
 def test_run_record_every_zero_is_reported(tmp_path, capsys):
-    assert main(["run", "two_mass", "--stop", "0.01", "--step", "0.001", "--record-every", "0",
+    assert main(["run", TWO_MASS, "--stop", "0.01", "--step", "0.001", "--record-every", "0",
                  "-o", str(tmp_path / "x.npz"), "--no-plot", "--no-progress"]) == 2
     assert "record_every=0" in capsys.readouterr().err
 
 
 def test_run_to_csv_writes_the_npz_beside_it(tmp_path, capsys):
     out = tmp_path / "osc.csv"
-    assert main(["run", "two_mass", "--stop", "0.01", "--step", "0.001", "-o", str(out), "--no-plot"]) == 0
+    assert main(["run", TWO_MASS, "--stop", "0.01", "--step", "0.001", "-o", str(out), "--no-plot"]) == 0
     lines = out.read_text().splitlines()
     assert lines[0].startswith("time,") and lines[1].startswith("s,") and len(lines) == 2 + 11
     assert Result.load(tmp_path / "osc.npz").status == "completed"
-    assert main(["run", "two_mass", "-o", str(tmp_path / "osc.txt")]) == 2
+    assert main(["run", TWO_MASS, "-o", str(tmp_path / "osc.txt")]) == 2
     assert ".npz (lossless) or .csv" in capsys.readouterr().err
