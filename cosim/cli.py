@@ -105,8 +105,8 @@ def cmd_run(args: argparse.Namespace) -> int:
         result.to_csv(csv_out)
     print(f"cosim: {result.status}: {len(result.time)} points of {len(result)} series -> {out}"
           + (f", {csv_out}" if csv_out is not None else ""))
-    if result.status != "completed":
-        status = 130
+    if result.status != "completed" and not result.status.startswith("terminated by"):
+        status = 130  # interrupted
     if scenario.key_numbers is not None and result.status == "completed":
         for k, v in scenario.key_numbers(result).items():
             print(f"    {k} = {v:.6g}")

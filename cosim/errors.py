@@ -5,7 +5,23 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
-__all__ = ["CosimError", "WiringError", "ComponentError", "ParameterError", "StopRequested"]
+__all__ = [
+    "CosimError",
+    "WiringError",
+    "ComponentError",
+    "ParameterError",
+    "StopRequested",
+    "UnconnectedInputWarning",
+    "StepSizeWarning",
+]
+
+
+class UnconnectedInputWarning(UserWarning):
+    """Inputs that nothing drives keep their start values."""
+
+
+class StepSizeWarning(UserWarning):
+    """The step size is above a stability limit that a scenario registered."""
 
 
 class CosimError(Exception):

@@ -1,16 +1,21 @@
-"""Fixed-step master algorithm.
+"""The master: the call sequence of a fixed-step co-simulation run.
 
-The System's graphs are turned, once, into plain lists of bound callables; the step loop
-then runs on those lists alone.  Time is ``t_n = t0 + n*h`` from the integer counter n.
+``run_system`` checks the run's arguments and the wiring, sets every component up,
+compiles the plan (:mod:`cosim.plan`), binds the algorithm (:mod:`cosim.algorithm`),
+starts the observers (:mod:`cosim.observers`; the in-memory :class:`ResultRecorder` is
+one), initialises, and then at each communication point t_n = t0 + n*h (from the integer
+counter n, never from summing h):
 
-Jacobi scheme (default), at each communication point t_n:
-  1. propagate: walk the port graph in topological order; a component whose output
-     depends directly on inputs is evaluated once those inputs are set, then its outputs
-     are copied to the inputs they drive.  Every input at t_n thus sees outputs at t_n.
-  2. record (every k-th point), checking recorded values are finite;
-  3. step every component due at n from t_n to t_n + m*h (m its rate).
-Gauss-Seidel: components step one after the other; before each step the outputs are
-propagated again, so a component sees the t_{n+1} outputs of those stepped before it.
+  1. propagate: outputs at t_n to the inputs they drive, in feedthrough order;
+  2. observe: ``on_step(n, t_n)`` of every observer (recording every k-th point);
+  3. step: the algorithm advances the components to t_{n+1}.
+
+After the last step the outputs at the stop time are propagated and observed.  However
+the run ends (completed, failed, interrupted, or terminated at a component's request
+through :class:`~cosim.errors.StopRequested`), the observers' ``on_end`` is called, every
+component is terminated, and the result recorded so far is returned (attached to the
+error on failure, and saved to ``output`` when given).
+
 Multi-rate: a component added with rate m steps at n = 0, m, 2m, ... with step m*h, from
 the inputs at that point.  Having stepped ahead, its state outputs are seen by the others
 either held at its latest value (order 0) or on the line through its last two values
@@ -19,378 +24,49 @@ evaluated at t_{n+1} for the components stepped after the slow one in the sweep.
 *recorded* for a slow component is its own latest value (its state at the end of its last
 step, which may lie ahead of the time column); its feedthrough outputs are evaluated at
 every macro step from that state and the current inputs.
+
+This module takes the system by its public attributes and imports neither
+:mod:`cosim.system` nor any application.
 """
 
 from __future__ import annotations
 
-import fnmatch
 import math
-import sys
 import time as _time
 import warnings
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from typing import Any
 
-import networkx as nx
-import numpy as np
-
+from .algorithm import ALGORITHMS, Algorithm, make_algorithm
 from .component import Component
-from .errors import ComponentError, ParameterError
-from .ports import Causality, Port, VarType
+from .errors import ComponentError, ParameterError, StepSizeWarning, StopRequested, UnconnectedInputWarning
+from .metadata import run_metadata
+from .observers import Observer, ProgressBar, ResultRecorder, RunInfo, progress_wanted
+from .plan import Clock, Plan, compile_plan
 from .result import Result
-from .system import StepSizeWarning, System, UnconnectedInputWarning
 
-__all__ = ["run_system", "Plan", "compile_plan"]
+__all__ = ["run_system", "Plan", "compile_plan", "SCHEMES"]
 
-SCHEMES = ("jacobi", "gauss-seidel")
-
-
-class _Clock:
-    __slots__ = ("n",)
-
-    def __init__(self) -> None:
-        self.n = 0
-
-
-class _Extrapolator:
-    """Order-1 reconstruction of a slow component's state outputs between its steps.
-
-    A component with rate m steps at n = k*m from t_n to t_{n+m}, so between its steps
-    it is *ahead* of the others; the straight line through its last two outputs is then
-    evaluated at the current t_n (interpolating inside the last interval).
-    """
-
-    def __init__(self, comp: Component, names: list[str], clock: _Clock):
-        self.raw = comp.make_getter(names)
-        self.names = names
-        self.clock = clock
-        self.n_last = 0
-        self.n_prev: int | None = None
-        self.y_last = [np.asarray(v, float) for v in self.raw()]
-        self.y_prev = self.y_last
-        #: 1 under Gauss-Seidel once this component has had its turn in the current sweep:
-        #: those stepped after it then see its outputs at t_{n+1}, as rate-1 components do
-        self.lead = 0
-
-    def update(self, n_now: int) -> None:
-        self.y_prev, self.n_prev = self.y_last, self.n_last
-        self.y_last, self.n_last = [np.asarray(v, float) for v in self.raw()], n_now
-
-    def getter(self, names: Sequence[str]) -> Callable[[], list[Any]]:
-        idx = [self.names.index(n) for n in names]
-
-        def get() -> list[Any]:
-            k = self.clock.n + self.lead
-            if self.n_prev is None:  # initialisation, before the first update: live values
-                vals = [np.asarray(v, float) for v in self.raw()]
-            elif k == self.n_last:
-                vals = self.y_last
-            else:
-                f = (k - self.n_last) / (self.n_last - self.n_prev)
-                vals = [yl + (yl - yp) * f for yl, yp in zip(self.y_last, self.y_prev)]
-            return [vals[i].copy() if vals[i].ndim else float(vals[i]) for i in idx]
-
-        return get
-
-
-class Plan:
-    """Everything the loop needs, precomputed."""
-
-    def __init__(self) -> None:
-        self.propagate: list[Callable[[], None]] = []
-        self.propagate_owner: list[str] = []
-        self.steppers: list[tuple[str, Callable[[float, float], None], int]] = []
-        self.after_step: dict[str, Callable[[int], None]] = {}
-        self.extrapolators: dict[str, _Extrapolator] = {}
-
-
-def compile_plan(system: System, clock: _Clock) -> Plan:
-    comps = system.components
-    ports = {n: c.ports for n, c in comps.items()}
-    g = system.port_graph(ports)
-    plan = Plan()
-
-    extrapolators: dict[str, _Extrapolator] = {}
-    for name, comp in comps.items():
-        if system.rates[name] > 1 and system.extrapolation[name] == "linear":
-            names = sorted(
-                {
-                    c.source.port
-                    for c in system.connections
-                    if c.source.component == name
-                    and ports[name][c.source.port].is_state_output
-                    and ports[name][c.source.port].type is VarType.REAL
-                }
-            )
-            if names:
-                extrapolators[name] = _Extrapolator(comp, names, clock)
-                plan.after_step[name] = extrapolators[name].update
-    plan.extrapolators = extrapolators
-
-    by_source: dict[tuple[str, str], list] = {}
-    for conn in system.connections:
-        by_source.setdefault((conn.source.component, conn.source.port), []).append(conn)
-
-    order = list(nx.lexicographical_topological_sort(g, key=lambda node: (node[1], node[0], node[2])))
-    evaluates = {n: type(c).evaluate is not Component.evaluate for n, c in comps.items()}
-    dirty_inputs: dict[str, set[str]] = {n: set(p for p, q in ports[n].items() if q.causality is Causality.INPUT)
-                                         for n in comps}
-    evaluated: set[str] = set()
-    pending: list[tuple[str, str, Any]] = []  # (src comp, dst comp, conn) for batching
-
-    def flush() -> None:
-        # batch consecutive whole-port transfers between the same pair of components
-        i = 0
-        while i < len(pending):
-            src, dst = pending[i][0], pending[i][1]
-            j = i
-            while j < len(pending) and pending[j][0] == src and pending[j][1] == dst:
-                j += 1
-            group = [c for _, _, c in pending[i:j]]
-            plan.propagate.extend(_transfers(comps, ports, group, extrapolators, system))
-            plan.propagate_owner.extend([dst] * (len(plan.propagate) - len(plan.propagate_owner)))
-            i = j
-        pending.clear()
-
-    for kind, comp, pname in order:
-        if kind != "out":
-            continue
-        port = ports[comp][pname]
-        deps = [n for n, p in ports[comp].items() if p.causality is Causality.INPUT] if port.depends_on is None else port.depends_on
-        # depends_on=None ("unknown") needs an evaluate even when the component has no inputs
-        needs = bool(deps) or port.depends_on is None
-        if evaluates[comp] and needs and (comp not in evaluated or dirty_inputs[comp] & set(deps)):
-            flush()
-            plan.propagate.append(comps[comp].evaluate)
-            plan.propagate_owner.append(comp)
-            evaluated.add(comp)
-            dirty_inputs[comp] = set()
-        for conn in by_source.get((comp, pname), []):
-            pending.append((comp, conn.target.component, conn))
-            dirty_inputs[conn.target.component].add(conn.target.port)
-    flush()
-    # components with feedthrough outputs that nothing read still get evaluated (recording)
-    for comp in comps:
-        if evaluates[comp] and (comp not in evaluated or dirty_inputs[comp]):
-            plan.propagate.append(comps[comp].evaluate)
-            plan.propagate_owner.append(comp)
-
-    for name, comp in comps.items():
-        plan.steppers.append((name, comp.do_step, system.rates[name]))
-    return plan
-
-
-def _transfers(
-    comps: dict[str, Component],
-    ports: dict[str, dict[str, Port]],
-    group: list,
-    extrapolators: dict[str, _Extrapolator],
-    system: System,
-) -> list[Callable[[], None]]:
-    src_name = group[0].source.component
-    dst_name = group[0].target.component
-    src, dst = comps[src_name], comps[dst_name]
-    ex = extrapolators.get(src_name)
-
-    def getter(names: list[str]) -> Callable[[], list[Any]]:
-        if ex is not None and all(n in ex.names for n in names):
-            return ex.getter(names)
-        return src.make_getter(names)
-
-    plain = [c for c in group if c.source.index is None and c.target.index is None]
-    ops: list[Callable[[], None]] = []
-    # extrapolated and raw outputs in separate batches (a mixed batch would read all raw)
-    batches = [plain] if ex is None else [[c for c in plain if c.source.port in ex.names],
-                                          [c for c in plain if c.source.port not in ex.names]]
-    for batch in batches:
-        if not batch:
-            continue
-        get = getter([c.source.port for c in batch])
-        put = dst.make_setter([c.target.port for c in batch])
-        ops.append(lambda get=get, put=put: put(get()))
-    for c in group:
-        if c.source.index is None and c.target.index is None:
-            continue
-        get = getter([c.source.port])
-        si = c.source.index
-        if c.target.index is None:
-            put = dst.make_setter([c.target.port])
-            ops.append(lambda get=get, put=put, si=si: put([get()[0].reshape(-1)[si]]))
-        else:
-            put_el = _element_setter(dst, c.target.port, c.target.index)
-            if si is None:
-                ops.append(lambda get=get, put_el=put_el: put_el(get()[0]))
-            else:
-                ops.append(lambda get=get, put_el=put_el, si=si: put_el(get()[0].reshape(-1)[si]))
-    return ops
-
-
-def _element_setter(comp: Component, name: str, index: int) -> Callable[[Any], None]:
-    custom = getattr(comp, "make_element_setter", None)
-    if custom is not None:
-        return custom(name, index)
-    return lambda v: getattr(comp, name).reshape(-1).__setitem__(index, float(v))
-
-
-# ---------------------------------------------------------------------------- recording
-class _Recorder:
-    """Preallocated histories.  Scalars share one float matrix so a row is one numpy store
-    and its finiteness one ``math.isfinite`` of a sum; arrays get their own buffers."""
-
-    def __init__(self, system: System, patterns: Sequence[str] | None, n_rows: int, check_finite: bool):
-        comps = system.components
-        self.units: dict[str, str] = {}
-        self.descriptions: dict[str, str] = {}
-        self.check_finite = check_finite
-        pats = list(patterns) if patterns is not None else None
-        every = [
-            f"{cn}.{pn}" for cn, c in comps.items() for pn, p in c.ports.items()
-            if p.type is not VarType.STRING and p.causality is not Causality.PARAMETER
-        ]
-        unmatched = [p for p in pats or [] if not any(fnmatch.fnmatchcase(n, p) for n in every)]
-        if unmatched:
-            from .errors import WiringError
-
-            raise WiringError(
-                [
-                    f"record pattern {p!r} matches no port that can be recorded (parameters are in "
-                    f"metadata['parameters']); known ports include {', '.join(every[:10])}"
-                    + (" ..." if len(every) > 10 else "")
-                    for p in unmatched
-                ]
-            )
-        self.scalar_names: list[str] = []
-        self.scalar_types: list[VarType] = []
-        self.array_names: list[str] = []
-        self.arrays: list[np.ndarray] = []
-        # per component: (getter, [(is_array, index into scalars or arrays)])
-        self.plan: list[tuple[Callable[[], list[Any]], list[tuple[bool, int]], bool]] = []
-        for cn, comp in comps.items():
-            chosen: list[tuple[str, Port]] = []
-            for pn, port in comp.ports.items():
-                full = f"{cn}.{pn}"
-                if port.type is VarType.STRING or port.causality is Causality.PARAMETER:
-                    continue
-                if pats is None:
-                    take = port.causality is Causality.OUTPUT and not port.is_array
-                else:
-                    take = any(fnmatch.fnmatchcase(full, p) for p in pats)
-                if take:
-                    chosen.append((pn, port))
-            if not chosen:
-                continue
-            slots: list[tuple[bool, int]] = []
-            for pn, port in chosen:
-                full = f"{cn}.{pn}"
-                self.units[full] = port.unit
-                self.descriptions[full] = port.description
-                if port.is_array:
-                    slots.append((True, len(self.arrays)))
-                    self.array_names.append(full)
-                    self.arrays.append(np.zeros((n_rows, *port.shape)))
-                else:
-                    slots.append((False, len(self.scalar_names)))
-                    self.scalar_names.append(full)
-                    self.scalar_types.append(port.type)
-            all_scalar = not any(a for a, _ in slots)
-            self.plan.append((comp.make_getter([pn for pn, _ in chosen]), slots, all_scalar))
-        self.scalars = np.zeros((n_rows, len(self.scalar_names)))
-        self.time = np.zeros(n_rows)
-        self.rows = 0
-
-    def record(self, t: float) -> str | None:
-        """Store one row; return the name of the first non-finite port, if any."""
-        row = self.rows
-        self.time[row] = t
-        buf: list[Any] = []
-        arrays = self.arrays
-        for get, slots, all_scalar in self.plan:
-            values = get()
-            if all_scalar:
-                buf.extend(values)
-            else:
-                for (is_array, j), v in zip(slots, values):
-                    if is_array:
-                        arrays[j][row] = v
-                    else:
-                        buf.append(v)
-        self.scalars[row] = buf
-        self.rows += 1
-        if self.check_finite:
-            # plain sum: overflows to inf (then each value is checked) where fsum would raise
-            if buf and not math.isfinite(sum(abs(float(v)) for v in buf)):
-                for name, v in zip(self.scalar_names, buf):
-                    if not math.isfinite(v):
-                        return name
-            for name, arr in zip(self.array_names, arrays):
-                if not np.isfinite(arr[row]).all():
-                    return name
-        return None
-
-    def result(self, metadata: dict[str, Any]) -> Result:
-        n = self.rows
-        data: dict[str, np.ndarray] = {}
-        dtypes = {VarType.REAL: float, VarType.INTEGER: np.int64, VarType.BOOLEAN: bool}
-        for j, (name, vtype) in enumerate(zip(self.scalar_names, self.scalar_types)):
-            data[name] = self.scalars[:n, j].astype(dtypes[vtype])
-        for name, arr in zip(self.array_names, self.arrays):
-            data[name] = arr[:n].copy()
-        return Result(self.time[:n].copy(), data, self.units, self.descriptions, metadata)
-
-
-# ---------------------------------------------------------------------------- the run
-def _versions() -> dict[str, str]:
-    from importlib import metadata as md
-
-    out = {"python": sys.version.split()[0]}
-    for pkg in ("pilecosim", "numpy", "scipy", "fmpy", "networkx", "attrs", "pythonfmu", "pythonfmu3"):
-        try:
-            out[pkg] = md.version(pkg)
-        except md.PackageNotFoundError:
-            out[pkg] = "not installed"
-    return out
-
-
-def _jsonable(value: Any) -> Any:
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    if isinstance(value, (np.generic,)):
-        return value.item()
-    if isinstance(value, (int, float, str, bool)) or value is None:
-        return value
-    if isinstance(value, (list, tuple)):
-        return [_jsonable(v) for v in value]
-    return repr(value)
-
-
-def _progress_bar(enabled: bool | None, total: int) -> Any:
-    if enabled is None:
-        enabled = sys.stderr.isatty()
-    if not enabled:
-        return None
-    try:
-        from tqdm import tqdm
-    except ImportError:  # pragma: no cover
-        return None
-    return tqdm(total=total, unit="step", unit_scale=True, desc="cosim", leave=True)
+SCHEMES = tuple(ALGORITHMS)
 
 
 def run_system(
-    system: System,
+    system: Any,
     *,
     stop_time: float,
     step: float,
     start_time: float = 0.0,
     record: Sequence[str] | str | None = None,
     record_every: int = 1,
-    scheme: str = "jacobi",
+    scheme: str | Algorithm = "jacobi",
     progress: bool | None = None,
     output: str | None = None,
     check_finite: bool = True,
+    observers: Sequence[Observer] = (),
 ) -> Result:
+    """Run ``system`` (a :class:`~cosim.system.System`); see :meth:`System.run` and the module doc."""
     # ---------------------------------------------------------------- set-up checks
-    if scheme not in SCHEMES:
-        raise ParameterError(f"system {system.name!r}: scheme={scheme!r}; use one of {', '.join(SCHEMES)}")
+    algorithm = make_algorithm(scheme, f"system {system.name!r}")
     if not (isinstance(step, (int, float)) and math.isfinite(step) and step > 0):
         raise ParameterError(f"system {system.name!r}: step={step!r} s; use a finite step > 0")
     span = float(stop_time) - float(start_time)
@@ -425,9 +101,14 @@ def run_system(
 
     t0 = float(start_time)
     h = float(step)
-    clock = _Clock()
+    clock = Clock()
+    recorder = ResultRecorder(record, record_every, check_finite)
+    watchers: list[Observer] = [recorder, *observers]
+    if progress_wanted(progress):
+        watchers.append(ProgressBar())
     # setup, then the stability check each component reports for its parameters
     set_up: list[tuple[str, Component]] = []
+    started: list[Observer] = []
     try:
         for name, comp in comps.items():
             try:
@@ -452,120 +133,72 @@ def run_system(
                 )
 
         plan = compile_plan(system, clock)
-        n_rows = n_steps // record_every + 1
-        recorder = _Recorder(system, record, n_rows, check_finite)
+        metadata = run_metadata(system, start_time=t0, stop_time=float(stop_time), step=h, n_steps=n_steps,
+                                record_every=record_every, scheme=getattr(algorithm, "name", type(algorithm).__name__))
+        info = RunInfo(system.name, comps, t0, h, n_steps, metadata)
+        for obs in watchers:
+            obs.on_start(info)
+            started.append(obs)
     except BaseException:
-        # release what was set up (FMU instances) before reporting the set-up problem
+        # release what was set up (FMU instances, observers' files) before reporting the problem
+        for obs in started:
+            _quietly(obs.on_end, "failed", {}, what="observer on_end")
         for name, comp in set_up:
-            try:
-                comp.terminate()
-            except Exception as exc:  # pragma: no cover - best effort on the way out
-                warnings.warn(f"{name}: terminate failed: {exc}", RuntimeWarning, stacklevel=2)
+            _quietly(comp.terminate, what=f"{name}: terminate")
         raise
-    metadata: dict[str, Any] = {
-        "system": system.name,
-        "start_time": t0,
-        "stop_time": float(stop_time),
-        "step": h,
-        "n_steps": n_steps,
-        "record_every": record_every,
-        "scheme": scheme,
-        "rates": dict(system.rates),
-        "extrapolation": dict(system.extrapolation),
-        "parameters": {n: {k: _jsonable(v) for k, v in c.parameters.items()} for n, c in comps.items()},
-        "components": {n: type(c).__name__ for n, c in comps.items()},
-        "connections": [str(c) for c in system.connections],
-        "versions": _versions(),
-        "status": "running",
-    }
 
-    propagate = plan.propagate
-    owners = plan.propagate_owner
-    steppers = plan.steppers
-    after = plan.after_step
     current = ["(master)"]
+    propagate = plan.propagator(current)
+    algorithm.bind(plan, h, propagate, current)
+    step_algo = algorithm.step
+    # the observers' per-point calls, as one callable (the common case: the recorder alone)
+    hooks = [obs.on_step for obs in watchers if type(obs).on_step is not Observer.on_step or "on_step" in vars(obs)]
+    observe = hooks[0] if len(hooks) == 1 else _fan_out(hooks)
+    after = plan.after_step
     n = 0
-
-    def do_propagate() -> None:
-        for i, op in enumerate(propagate):
-            try:
-                op()
-            except Exception:
-                current[0] = owners[i]
-                raise
-
-    bar = _progress_bar(progress, n_steps)
     wall0 = _time.perf_counter()
     failure: BaseException | None = None
     try:
         try:
-            do_propagate()
+            propagate()
             for name, comp in comps.items():
                 current[0] = name
                 comp.initialise()
                 current[0] = "(master)"
-                do_propagate()
-            current[0] = "(master)"
+                propagate()
             for ex_name, fn in after.items():
                 current[0] = ex_name
                 fn(0)
+            current[0] = "(master)"
         except Exception as exc:
             raise _wrap(current[0], exc, t0, "initialise") from exc
-        bar_every = max(1, n_steps // 200)
-        gs = scheme == "gauss-seidel"
-        leads = plan.extrapolators if gs else {}
         for n in range(n_steps):
             t = t0 + n * h
             clock.n = n
-            if leads:
-                for ex in leads.values():
-                    ex.lead = 0
             try:
-                do_propagate()
-                if n % record_every == 0:
-                    bad = recorder.record(t)
-                    if bad is not None:
-                        raise _NonFinite(bad)
-                for name, do_step, rate in steppers:
-                    if rate == 1:
-                        current[0] = name
-                        if gs:
-                            do_propagate()
-                        do_step(t, h)
-                    else:
-                        if n % rate == 0:
-                            current[0] = name
-                            if gs:
-                                do_propagate()
-                            do_step(t, h * rate)
-                            if name in after:
-                                after[name](n + rate)
-                        if name in leads:
-                            leads[name].lead = 1
-                current[0] = "(master)"
-            except _NonFinite as exc:
-                comp_name = exc.port.split(".")[0]
-                raise ComponentError(
-                    comp_name, f"non-finite value (NaN or Inf) on recorded port {exc.port}", time=t
-                ) from None
+                propagate()
+                observe(n, t)
+                step_algo(n, t)
+            except StopRequested:
+                raise
             except Exception as exc:
                 raise _wrap(current[0], exc, t, "do_step") from exc
-            if bar is not None and ((n + 1) % bar_every == 0 or n + 1 == n_steps):
-                bar.update(n + 1 - bar.n)
         n = n_steps
         t = t0 + n_steps * h
         clock.n = n_steps
-        for ex in leads.values():
-            ex.lead = 0
         try:
-            do_propagate()
+            propagate()
         except Exception as exc:
             raise _wrap(current[0], exc, t, "evaluate") from exc
-        if n_steps % record_every == 0:
-            bad = recorder.record(t)
-            if bad is not None:
-                raise ComponentError(bad.split(".")[0], f"non-finite value (NaN or Inf) on recorded port {bad}", time=t)
+        observe(n_steps, t)
         metadata["status"] = "completed"
+    except StopRequested as stop:
+        try:
+            _end_on_request(stop, n, t0, h, clock, propagate, watchers, current, metadata)
+        except ComponentError as exc:
+            failure = exc
+            metadata["status"] = "failed"
+            metadata["error"] = str(exc)
     except KeyboardInterrupt:
         metadata["status"] = "interrupted"
         metadata["interrupted_at"] = t0 + n * h
@@ -579,14 +212,11 @@ def run_system(
         metadata["status"] = "failed"
         metadata["error"] = str(exc)
     finally:
-        if bar is not None:
-            bar.close()
         metadata["wall_time"] = _time.perf_counter() - wall0
+        for obs in watchers:
+            _quietly(obs.on_end, str(metadata["status"]), metadata, what="observer on_end")
         for name, comp in comps.items():
-            try:
-                comp.terminate()
-            except Exception as exc:  # pragma: no cover - best effort on the way out
-                warnings.warn(f"{name}: terminate failed: {exc}", RuntimeWarning, stacklevel=2)
+            _quietly(comp.terminate, what=f"{name}: terminate")
     result = recorder.result(metadata)
     if output is not None:
         result.save(output)
@@ -596,9 +226,40 @@ def run_system(
     return result
 
 
-class _NonFinite(Exception):
-    def __init__(self, port: str):
-        self.port = port
+def _end_on_request(stop: StopRequested, n: int, t0: float, h: float, clock: Clock, propagate: Any,
+                    watchers: Sequence[Observer], current: list[str], metadata: dict[str, Any]) -> None:
+    """A component asked to stop during macro step n: end at t_{n+1} when its step completed
+    (``stop.time`` at or beyond t_{n+1}; the others have completed theirs), else at t_n."""
+    who = getattr(stop, "component", current[0])
+    t_next = t0 + (n + 1) * h
+    if stop.time is not None and stop.time >= t_next - 1e-9 * h:
+        clock.n = n + 1
+        try:
+            propagate()
+        except Exception as exc:
+            raise _wrap(current[0], exc, t_next, "evaluate") from exc
+        for obs in watchers:
+            obs.on_stop(n + 1, t_next)
+        t_end = t_next
+    else:
+        t_end = t0 + n * h
+    metadata["status"] = f"terminated by {who}" + (f": {stop.reason}" if stop.reason else "")
+    metadata["terminated_at"] = t_end
+
+
+def _fan_out(hooks: Sequence[Any]) -> Any:
+    def observe(n: int, t: float) -> None:
+        for hook in hooks:
+            hook(n, t)
+
+    return observe
+
+
+def _quietly(fn: Any, *args: Any, what: str) -> None:
+    try:
+        fn(*args)
+    except Exception as exc:  # pragma: no cover - best effort on the way out
+        warnings.warn(f"{what} failed: {exc}", RuntimeWarning, stacklevel=3)
 
 
 def _wrap(component: str, exc: BaseException, t: float, phase: str) -> ComponentError:

@@ -19,7 +19,7 @@ import attrs
 import networkx as nx
 
 from .component import Component
-from .errors import WiringError
+from .errors import StepSizeWarning, UnconnectedInputWarning, WiringError
 from .ports import Causality, Port
 
 if TYPE_CHECKING:
@@ -29,14 +29,6 @@ __all__ = ["System", "Connection", "Endpoint", "UnconnectedInputWarning", "StepS
 
 _NAME_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 _INDEX_RE = re.compile(r"^(?P<port>.+)\[(?P<index>\d+)\]$")
-
-
-class UnconnectedInputWarning(UserWarning):
-    """Inputs that nothing drives keep their start values."""
-
-
-class StepSizeWarning(UserWarning):
-    """The step size is above a stability limit that a scenario registered."""
 
 
 @attrs.frozen
@@ -348,8 +340,12 @@ class System:
         ``scheme``, ``"jacobi"`` (outputs propagated in feedthrough order at each
         communication point, then every component steps from the same t_n) or
         ``"gauss-seidel"`` (components step in turn, each seeing the outputs of those
-        before it at t_{n+1}); ``progress``; ``output``, a path the result is saved to,
-        also on failure or interrupt; ``check_finite``.
+        before it at t_{n+1}), or an :class:`~cosim.algorithm.Algorithm` instance;
+        ``progress``; ``output``, a path the result is saved to, also on failure or
+        interrupt; ``check_finite``; ``observers``, extra
+        :class:`~cosim.observers.Observer` objects called at every communication point.
+        A component that raises :class:`~cosim.errors.StopRequested` ends the run cleanly
+        (status ``"terminated by <component>: <reason>"``, every row kept).
         """
         from .master import run_system
 

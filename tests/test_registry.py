@@ -188,6 +188,13 @@ def test_framework_names_no_application():
                 assert not any(a.name.startswith(("scenarios", "components")) for a in node.names), path
 
 
+def test_no_two_cosim_modules_import_each_other():
+    graph = _cosim_imports()
+    assert "cosim.master" in graph and "cosim.system" in graph["cosim.testing"]
+    mutual = sorted((a, b) for a, deps in graph.items() for b in deps if a < b and a in graph.get(b, set()))
+    assert mutual == []
+
+
 # ---------------------------------------------------------------- pilecosim's own declarations
 def _installed() -> bool:
     try:

@@ -1,0 +1,249 @@
+"""Observers of a run: what watches the master without being part of its step loop.
+
+The master calls, in this order (see ``docs/framework.md``):
+
+* ``on_start(run)`` once, after every component is set up and before initialisation:
+  ``run`` (:class:`RunInfo`) holds the components, the time grid and the metadata dict
+  (parameters, versions, ``status="running"``).  An observer builds its getters here and
+  may refuse the run by raising (e.g. a recording pattern that matches nothing).
+* ``on_step(n, t)`` at every communication point t_n = t0 + n*h, n = 0 .. n_steps, once
+  the outputs at t_n are propagated (values read through the components' getters are
+  consistent at t_n) and before the components step.  Raising
+  :class:`~cosim.errors.ComponentError` ends the run as failed.
+* ``on_stop(n, t)`` instead of ``on_step`` where the run ends early at a consistent point
+  (a component asked to stop after completing its step to t_n).
+* ``on_end(status, metadata)`` once, however the run ended (``metadata["status"]`` is
+  ``completed``, ``failed``, ``interrupted`` or ``terminated by <component>: <reason>``),
+  before the components are terminated.
+
+:class:`ResultRecorder` keeps the histories in memory and hands out the
+:class:`~cosim.result.Result`; :class:`ProgressBar` draws a tqdm bar.  A streaming
+recorder (e.g. HDF5) fits the same calls: write the metadata in ``on_start``, buffer rows
+in ``on_step`` and flush a chunk when it is full, write the status and close in ``on_end``.
+"""
+
+from __future__ import annotations
+
+import fnmatch
+import math
+import sys
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import attrs
+import numpy as np
+
+from .component import Component
+from .errors import ComponentError, WiringError
+from .ports import Causality, Port, VarType
+from .result import Result
+
+__all__ = ["RunInfo", "Observer", "ResultRecorder", "ProgressBar"]
+
+
+@attrs.frozen
+class RunInfo:
+    """What an observer may know of a run at its start."""
+
+    system: str
+    components: dict[str, Component]
+    start_time: float
+    step: float
+    n_steps: int
+    #: the run's metadata; the master updates ``status`` (and error fields) as it ends
+    metadata: dict[str, Any]
+
+
+class Observer:
+    """Base class with no-op methods; subclasses override what they need."""
+
+    def on_start(self, run: RunInfo) -> None:
+        pass
+
+    def on_step(self, n: int, t: float) -> None:
+        pass
+
+    def on_stop(self, n: int, t: float) -> None:
+        pass
+
+    def on_end(self, status: str, metadata: dict[str, Any]) -> None:
+        pass
+
+
+def recordable_ports(components: dict[str, Component]) -> list[str]:
+    """``component.port`` of every port that can be recorded (not strings, not parameters)."""
+    return [
+        f"{cn}.{pn}" for cn, c in components.items() for pn, p in c.ports.items()
+        if p.type is not VarType.STRING and p.causality is not Causality.PARAMETER
+    ]
+
+
+class ResultRecorder(Observer):
+    """Records every ``every``-th communication point into preallocated histories.
+
+    ``patterns``: port names or globs (``"pile.*"``); ``None``: every scalar output.
+    Scalars share one float matrix so a row is one numpy store and its finiteness one
+    ``math.isfinite`` of a sum; arrays get their own buffers.  With ``check_finite`` a NaN
+    or Inf on a recorded port ends the run, naming the port.
+    """
+
+    def __init__(self, patterns: Sequence[str] | None = None, every: int = 1, check_finite: bool = True):
+        self.patterns = list(patterns) if patterns is not None else None
+        self.every = every
+        self.check_finite = check_finite
+        self.units: dict[str, str] = {}
+        self.descriptions: dict[str, str] = {}
+        self.scalar_names: list[str] = []
+        self.scalar_types: list[VarType] = []
+        self.array_names: list[str] = []
+        self.arrays: list[np.ndarray] = []
+        # per component: (getter, [(is_array, index into scalars or arrays)], all scalar)
+        self.plan: list[tuple[Callable[[], list[Any]], list[tuple[bool, int]], bool]] = []
+        self.scalars = np.zeros((0, 0))
+        self.time = np.zeros(0)
+        self.rows = 0
+        self.metadata: dict[str, Any] = {}
+
+    def on_start(self, run: RunInfo) -> None:
+        comps = run.components
+        pats = self.patterns
+        every = recordable_ports(comps)
+        unmatched = [p for p in pats or [] if not any(fnmatch.fnmatchcase(n, p) for n in every)]
+        if unmatched:
+            raise WiringError(
+                [
+                    f"record pattern {p!r} matches no port that can be recorded (parameters are in "
+                    f"metadata['parameters']); known ports include {', '.join(every[:10])}"
+                    + (" ..." if len(every) > 10 else "")
+                    for p in unmatched
+                ]
+            )
+        n_rows = run.n_steps // self.every + 1
+        self.metadata = run.metadata
+        for cn, comp in comps.items():
+            chosen: list[tuple[str, Port]] = []
+            for pn, port in comp.ports.items():
+                full = f"{cn}.{pn}"
+                if port.type is VarType.STRING or port.causality is Causality.PARAMETER:
+                    continue
+                if pats is None:
+                    take = port.causality is Causality.OUTPUT and not port.is_array
+                else:
+                    take = any(fnmatch.fnmatchcase(full, p) for p in pats)
+                if take:
+                    chosen.append((pn, port))
+            if not chosen:
+                continue
+            slots: list[tuple[bool, int]] = []
+            for pn, port in chosen:
+                full = f"{cn}.{pn}"
+                self.units[full] = port.unit
+                self.descriptions[full] = port.description
+                if port.is_array:
+                    slots.append((True, len(self.arrays)))
+                    self.array_names.append(full)
+                    self.arrays.append(np.zeros((n_rows, *port.shape)))
+                else:
+                    slots.append((False, len(self.scalar_names)))
+                    self.scalar_names.append(full)
+                    self.scalar_types.append(port.type)
+            all_scalar = not any(a for a, _ in slots)
+            self.plan.append((comp.make_getter([pn for pn, _ in chosen]), slots, all_scalar))
+        self.scalars = np.zeros((n_rows, len(self.scalar_names)))
+        self.time = np.zeros(n_rows)
+        self.rows = 0
+        if self.every == 1:  # the hot path: one call per point, no sampling test
+            self.on_step = self.record  # type: ignore[method-assign]
+
+    def on_step(self, n: int, t: float) -> None:
+        if n % self.every == 0:
+            self.record(n, t)
+
+    def on_stop(self, n: int, t: float) -> None:
+        # the last, consistent point of a run a component ended: kept whatever the sampling
+        self._grow_if_full()
+        self.record(n, t)
+
+    def _grow_if_full(self) -> None:
+        if self.rows < len(self.time):
+            return
+        self.time = np.concatenate([self.time, [0.0]])
+        self.scalars = np.concatenate([self.scalars, np.zeros((1, self.scalars.shape[1]))])
+        self.arrays = [np.concatenate([a, np.zeros((1, *a.shape[1:]))]) for a in self.arrays]
+
+    def record(self, n: int, t: float) -> None:
+        """Store the row of point n at time t; a non-finite value ends the run (ComponentError
+        naming the port)."""
+        row = self.rows
+        self.time[row] = t
+        buf: list[Any] = []
+        arrays = self.arrays
+        for get, slots, all_scalar in self.plan:
+            values = get()
+            if all_scalar:
+                buf.extend(values)
+            else:
+                for (is_array, j), v in zip(slots, values):
+                    if is_array:
+                        arrays[j][row] = v
+                    else:
+                        buf.append(v)
+        self.scalars[row] = buf
+        self.rows += 1
+        if self.check_finite:
+            # plain sum: overflows to inf (then each value is checked) where fsum would raise
+            if buf and not math.isfinite(sum(abs(float(v)) for v in buf)):
+                for name, v in zip(self.scalar_names, buf):
+                    if not math.isfinite(v):
+                        _non_finite(name, t)
+            for name, arr in zip(self.array_names, arrays):
+                if not np.isfinite(arr[row]).all():
+                    _non_finite(name, t)
+
+    def result(self, metadata: dict[str, Any] | None = None) -> Result:
+        """The histories recorded so far (views of the buffers, no copy of the arrays)."""
+        n = self.rows
+        data: dict[str, np.ndarray] = {}
+        dtypes = {VarType.REAL: float, VarType.INTEGER: np.int64, VarType.BOOLEAN: bool}
+        for j, (name, vtype) in enumerate(zip(self.scalar_names, self.scalar_types)):
+            data[name] = self.scalars[:n, j].astype(dtypes[vtype])
+        for name, arr in zip(self.array_names, self.arrays):
+            data[name] = arr[:n]
+        return Result(self.time[:n], data, self.units, self.descriptions,
+                      self.metadata if metadata is None else metadata)
+
+
+def _non_finite(port: str, t: float) -> None:
+    raise ComponentError(port.split(".")[0], f"non-finite value (NaN or Inf) on recorded port {port}", time=t)
+
+
+class ProgressBar(Observer):
+    """A tqdm bar over the macro steps, redrawn about 200 times per run."""
+
+    def __init__(self, desc: str = "cosim"):
+        self.desc = desc
+        self.bar: Any = None
+
+    def on_start(self, run: RunInfo) -> None:
+        try:
+            from tqdm import tqdm
+        except ImportError:  # pragma: no cover - tqdm is a dependency
+            return
+        self.every = max(1, run.n_steps // 200)
+        self.bar = tqdm(total=run.n_steps, unit="step", unit_scale=True, desc=self.desc, leave=True)
+
+    def on_step(self, n: int, t: float) -> None:
+        if self.bar is not None and n % self.every == 0 and n:
+            self.bar.update(n - self.bar.n)
+
+    def on_end(self, status: str, metadata: dict[str, Any]) -> None:
+        if self.bar is not None:
+            if status == "completed":
+                self.bar.update(self.bar.total - self.bar.n)
+            self.bar.close()
+            self.bar = None
+
+
+def progress_wanted(enabled: bool | None) -> bool:
+    """``None``: a bar when stderr is a terminal."""
+    return sys.stderr.isatty() if enabled is None else bool(enabled)
