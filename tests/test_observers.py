@@ -98,3 +98,62 @@ def test_algorithm_instances_and_names_are_equivalent_and_bad_ones_refused():
     assert seen["jacobi"][0][3] == pytest.approx(0.06) and seen["gauss-seidel"][0][3] == pytest.approx(0.08)
     with pytest.raises(ParameterError, match="scheme=42; use one of jacobi, gauss-seidel or an Algorithm"):
         chain()[0].run(0.1, 0.01, scheme=42)
+
+
+# ---------------------------------------------------------------- StopRequested
+@component
+class Stair(Component):
+    """A counter that steps up by one every second and asks to stop at t = 9 s, like the
+    Modelica Reference FMU ``Stair`` (whose run in fmpy ends at t = 9 s with counter 9)."""
+
+    counter: float = output_port(0.0, unit="1")
+    refuse: bool = False  # ask to stop instead of taking the step to 9 s
+
+    def setup(self, start_time=0.0):
+        super().setup(start_time)
+        self.t0 = start_time
+
+    def do_step(self, t, h):
+        t_next = self.t0 + (round((t - self.t0) / h) + 1) * h
+        if self.refuse and t_next >= 9.0 - 1e-12:
+            raise StopRequested("end of stairs", time=None)
+        self.counter = float(np.floor(t_next + 1e-9))
+        if t_next >= 9.0 - 1e-12:
+            raise StopRequested("end of stairs", time=t_next)
+
+
+def stair_system(refuse: bool = False) -> System:
+    s = System("stairs")
+    st = s.add("stair", Stair())
+    st.refuse = refuse
+    s.add("clock", Clock())
+    s.add("dbl", Double())
+    s.connect("clock.y", "dbl.u")
+    return s
+
+
+@pytest.mark.parametrize("scheme", ["jacobi", "gauss-seidel"])
+def test_a_component_that_asks_to_stop_ends_the_run_cleanly_keeping_the_last_row(tmp_path, scheme):
+    out = tmp_path / "stairs.npz"
+    r = stair_system().run(20.0, 0.5, scheme=scheme, output=str(out))  # no exception
+    assert r.status == "terminated by stair: end of stairs"
+    assert r.metadata["terminated_at"] == 9.0
+    # every point 0, 0.5, ..., 9 s, the last included, all components at t = 9 s
+    np.testing.assert_array_equal(r.time, np.arange(19) * 0.5)
+    assert r["stair.counter"][-1] == 9.0 and r["stair.counter"][-2] == 8.0
+    np.testing.assert_array_equal(r["clock.y"], r.time)
+    np.testing.assert_array_equal(r["dbl.y"], 2 * r.time)  # propagated at the last point too
+    from cosim import Result
+
+    saved = Result.load(out)
+    assert saved.status == r.status and len(saved.time) == 19
+
+
+def test_stop_keeps_the_last_row_whatever_the_sampling_and_a_refused_step_ends_before_it():
+    r = stair_system().run(20.0, 0.5, record_every=4)
+    np.testing.assert_array_equal(r.time, [0, 2, 4, 6, 8, 9])
+    assert r["stair.counter"][-1] == 9.0
+    # refused: the step to 9 s was not taken, so the run ends at the last point before it
+    r = stair_system(refuse=True).run(20.0, 0.5)
+    assert r.status == "terminated by stair: end of stairs" and r.metadata["terminated_at"] == 8.5
+    assert r.time[-1] == 8.5 and r["stair.counter"][-1] == 8.0
