@@ -62,7 +62,7 @@ def _load_class(ref: str) -> type:
 
 def cmd_run(args: argparse.Namespace) -> int:
     from .errors import ComponentError, CosimError
-    from .scenario import load_scenario
+    from .scenario import Quantity, load_scenario
 
     scenario = load_scenario(args.scenario)
     comp_params, options = _split_params(args.param or [])
@@ -82,7 +82,7 @@ def cmd_run(args: argparse.Namespace) -> int:
               file=sys.stderr)
         return 2
     out.parent.mkdir(parents=True, exist_ok=True)
-    record = args.record or scenario.record
+    record = _record_patterns(args.record) if args.record else scenario.record
     print(f"cosim: running {scenario.name!r} to t = {stop:g} s with h = {step:g} s ({round(stop / step)} steps)")
     status = 0
     try:
@@ -95,27 +95,57 @@ def cmd_run(args: argparse.Namespace) -> int:
         if exc.result is not None:
             if csv_out is not None:
                 exc.result.to_csv(csv_out)
-            print(f"cosim: {len(exc.result.time)} points recorded before the failure were saved to {out}"
-                  + (f" and {csv_out}" if csv_out is not None else ""), file=sys.stderr)
+            print(f"cosim: {len(exc.result.time)} points recorded before the failure were saved to {out} "
+                  f"({file_size(out)})" + (f" and {csv_out}" if csv_out is not None else ""), file=sys.stderr)
         return 2
     except CosimError as exc:
         print(f"cosim: {exc}", file=sys.stderr)
         return 2
     if csv_out is not None:
         result.to_csv(csv_out)
-    print(f"cosim: {result.status}: {len(result.time)} points of {len(result)} series -> {out}"
-          + (f", {csv_out}" if csv_out is not None else ""))
+    print(f"cosim: {result.status}: {len(result.time)} points of {len(result)} series")
+    for path in (out, csv_out):
+        if path is not None:
+            print(f"cosim: wrote {path} ({file_size(path)})")
     if result.status != "completed" and not result.status.startswith("terminated by"):
         status = 130  # interrupted
     if scenario.key_numbers is not None and result.status == "completed":
-        for k, v in scenario.key_numbers(result).items():
-            print(f"    {k} = {v:.6g}")
+        try:
+            numbers = scenario.key_numbers(result)
+        except KeyError as exc:
+            print(f"cosim: no key numbers: {exc.args[0] if exc.args else exc} (the scenario's default "
+                  "recording has what they need)", file=sys.stderr)
+        else:
+            for k, v in numbers.items():
+                print(f"    {k} = {v if isinstance(v, Quantity) else format(v, '.6g')}")
     if scenario.plot is not None and not args.no_plot:
         plot_dir = Path(args.plot_dir) if args.plot_dir else out.parent
         plot_dir.mkdir(parents=True, exist_ok=True)
-        for path in scenario.plot(result, plot_dir):
-            print(f"    plot: {path}")
+        try:
+            paths = scenario.plot(result, plot_dir)
+        except KeyError as exc:
+            print(f"cosim: no plots: {exc.args[0] if exc.args else exc} (the scenario's default "
+                  "recording has what they need)", file=sys.stderr)
+        else:
+            for path in paths:
+                print(f"    plot: {path}")
     return status
+
+
+def _record_patterns(items: list[str]) -> list[str]:
+    """``--record`` values: glob patterns, comma-separated or repeated; ``all``: every port."""
+    patterns = [p.strip() for item in items for p in item.split(",") if p.strip()]
+    return ["*"] if "all" in patterns else patterns
+
+
+def file_size(path: Path) -> str:
+    """The size of a file in kB/MB/GB (powers of 1000)."""
+    size = float(path.stat().st_size)
+    for unit in ("B", "kB", "MB", "GB"):
+        if size < 1000 or unit == "GB":
+            return f"{size:.0f} {unit}" if unit == "B" else f"{size:.1f} {unit}"
+        size /= 1000
+    raise AssertionError  # pragma: no cover
 
 
 def cmd_export(args: argparse.Namespace) -> int:
@@ -237,7 +267,9 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--stop", type=float, help="stop time [s]")
     r.add_argument("--step", type=float, help="macro step [s]")
     r.add_argument("-o", "--output", help="result file (.npz); default out/<scenario>.npz")
-    r.add_argument("--record", action="append", metavar="PATTERN", help="ports to record (glob), repeatable")
+    r.add_argument("--record", action="append", metavar="PATTERN",
+                   help="ports to record instead of the scenario's default: glob patterns such as 'pile.*_head*', "
+                        "comma-separated or repeated; 'all' records every port")
     r.add_argument("--record-every", type=int, default=None, help="record every k-th step")
     r.add_argument("--plot-dir", help="directory for plots (default: next to the result)")
     r.add_argument("--no-plot", action="store_true")

@@ -114,7 +114,7 @@ class Result(Mapping[str, np.ndarray]):
         return df
 
     def save(self, path: str | Path) -> Path:
-        """Save to one ``.npz`` file, lossless (float64 bits kept, metadata as JSON)."""
+        """Save to one compressed ``.npz`` file, lossless (float64 bits kept, metadata as JSON)."""
         path = Path(path)
         meta = {
             "units": self.units,
@@ -126,7 +126,7 @@ class Result(Mapping[str, np.ndarray]):
         arrays[_TIME_KEY] = self.time
         arrays[_META_KEY] = np.array(json.dumps(meta, default=_json_default))
         with path.open("wb") as fh:
-            np.savez(fh, **arrays)
+            np.savez_compressed(fh, **arrays)
         return path
 
     @classmethod

@@ -74,6 +74,8 @@ class System:
         self.step_limits: list[StepLimit] = []
         self._problems: list[str] = []
         self._raw: list[tuple[str, str]] = []
+        #: inputs meant to keep their start values ("comp.port" -> reason), see leave_free
+        self.free_inputs: dict[str, str] = {}
 
     # ------------------------------------------------------------------ building
     def add(self, name: str, component: Component, *, rate: int = 1, extrapolation: str = "hold") -> Component:
@@ -136,6 +138,16 @@ class System:
             if not self.graph.has_edge(src.component, dst.component):
                 self.graph.add_edge(src.component, dst.component, connections=[])
             self.graph.edges[src.component, dst.component]["connections"].append((src.port_ref, dst.port_ref))
+
+    def leave_free(self, *inputs: str, reason: str = "") -> None:
+        """Declare inputs that are meant to keep their start values: no warning for them.
+
+        Checked by :meth:`validate` like a connection: each must be an input of a
+        component in the system and driven by nothing.  ``reason`` goes to the run's
+        metadata (``free_inputs``).
+        """
+        for ref in inputs:
+            self.free_inputs[ref] = reason
 
     def add_step_limit(self, h_max: float, reason: str) -> None:
         """Warn when a run uses a macro step above ``h_max`` (e.g. a coupled-scheme limit)."""
@@ -280,12 +292,13 @@ class System:
         # loops among the connections that are otherwise sound, so they are listed too
         sound = [c for uses in driven.values() for _, c in uses]
         problems.extend(self._loop_problems(ports, sound))
+        problems.extend(self._free_input_problems(ports, driven))
         if problems:
             raise WiringError(problems)
         unconnected = []
         for comp, pmap in ports.items():
             for pname, p in pmap.items():
-                if p.causality is Causality.INPUT:
+                if p.causality is Causality.INPUT and f"{comp}.{pname}" not in self.free_inputs:
                     uses = driven.get((comp, pname), [])
                     if not uses:
                         unconnected.append(f"{comp}.{pname}")
@@ -295,6 +308,19 @@ class System:
         if unconnected:
             notes.append("unconnected inputs keep their start values: " + ", ".join(unconnected))
         return notes
+
+    def _free_input_problems(self, ports: dict[str, dict[str, Port]], driven: dict) -> list[str]:
+        problems = []
+        for ref in self.free_inputs:
+            comp, _, pname = ref.partition(".") if isinstance(ref, str) else ("", "", "")
+            if comp not in ports:
+                problems.append(f"{ref!r}: leave_free names no component {comp!r}{_did_you_mean(comp, ports)}")
+            elif pname not in ports[comp] or ports[comp][pname].causality is not Causality.INPUT:
+                problems.append(f"{ref}: leave_free names no input of {comp}{_did_you_mean(pname, _inputs(ports[comp]))}")
+            elif (comp, pname) in driven:
+                srcs = ", ".join(str(c.source) for _, c in driven[(comp, pname)])
+                problems.append(f"{ref}: declared free (leave_free) but driven by {srcs}; drop one of the two")
+        return problems
 
     def port_graph(
         self, ports: dict[str, dict[str, Port]] | None = None, connections: Sequence[Connection] | None = None

@@ -4,10 +4,17 @@ The IHC S-90-like hammer (components.hammer) strikes the follower of a 36 in pil
 40 m penetration (components.pile) with the Table 4.4 inputs: 24 kJ, k_A = 57.8 GN/m,
 m_anvil = 938 kg.  The pile is added first: it settles in static equilibrium under the
 hammer's weight, then the hammer settles on the pile, so nothing moves but the ram at
-t = 0 (GUIDE item 12).  The hammer's lateral inertia rides on the follower top.
+t = 0 (a pile released unsettled would ring at its first axial modes and pollute the
+blow's spectrum; docs/physics.md explains the initial state).  The hammer's lateral
+inertia rides on the follower top.  There is no template here: the pile's sleeve inputs
+are left free on purpose (declared with ``System.leave_free``, so no warning).
 
 With ``monolithic=True`` the same two building blocks run as one component
 (components.hammer_pile.HammerPile), the reference the co-simulation must reproduce.
+
+Recorded by default (``record``): what the plots and the key numbers need, every hammer
+port and the pile's head, energy and work series and its axial strain-energy field
+(``cosim run single_blow --record all`` records every port: 14 MB against 5 MB).
 
 Plots (``plot``): the force on the follower top and the normal force at the pile head in
 the time and frequency domains (Fig. 4.3); the ram's energy and the relative displacements
@@ -25,7 +32,7 @@ import numpy as np
 from components.hammer import Hammer
 from components.hammer_pile import HAMMER_TO_PILE, PILE_TO_HAMMER, HammerPile
 from components.pile import Pile, hammer_lateral_parameters
-from cosim.scenario import Scenario
+from cosim.scenario import Quantity, Scenario
 from cosim.system import System
 
 #: the first blow's spectrum is judged beyond the main lobe of its pulse (1.5 / duration)
@@ -42,8 +49,10 @@ def build(
     hammer = Hammer(E_blow=E_blow, k_A=k_A, alpha=np.radians(alpha_deg))
     pile = Pile(penetration=penetration, **hammer_lateral_parameters(hammer.lateral_properties()))
     system = System("single_blow")
+    free = "no template or contact in this scenario: the pile stands free of its sleeve"
     if monolithic:
         system.add("mono", HammerPile(hammer, pile))
+        system.leave_free("mono.pile.q_sleeve_x", "mono.pile.q_sleeve_y", reason=free)
         return system
     system.add("pile", pile)
     system.add("hammer", hammer)
@@ -51,12 +60,16 @@ def build(
         system.connect(f"hammer.{out}", f"pile.{inp}")
     for out, inp in PILE_TO_HAMMER:
         system.connect(f"pile.{out}", f"hammer.{inp}")
+    system.leave_free("pile.q_sleeve_x", "pile.q_sleeve_y", reason=free)
     return system
 
 
 def series(result: Any, name: str) -> np.ndarray:
     """``hammer.F_head`` from a co-simulated or a monolithic (``mono.hammer.F_head``) run."""
-    return result[name] if name in result else result[f"mono.{name}"]
+    for key in (name, f"mono.{name}"):
+        if key in result:
+            return result[key]
+    raise KeyError(f"{name!r} was not recorded")
 
 
 def events(result: Any) -> dict[str, float]:
@@ -111,18 +124,19 @@ def energy_balance(result: Any) -> np.ndarray:
     return hammer + pile - gravity_on_pile - q_head_work
 
 
-def key_numbers(result: Any) -> dict[str, float]:
+def key_numbers(result: Any) -> dict[str, Quantity]:
+    """The numbers a blow is judged by, each with its unit."""
     ev = events(result)
     balance = energy_balance(result)
     e0 = float(series(result, "hammer.E_ram_kin")[0])
     return {
-        **ev,
-        "peak_F_head_N": float(series(result, "hammer.F_head").max()),
-        "peak_N_head_N": float(series(result, "pile.N_head").max()),
-        "work_on_follower_J": float(series(result, "hammer.W_follower")[-1]),
-        "soil_dissipation_J": float(series(result, "pile.W_damp_axial")[-1]),
-        "first_blow_share_700_3000Hz": band_share(result),
-        "energy_balance_error": float(np.max(np.abs(balance - balance[0])) / e0),
+        **{k: Quantity(v, "s") for k, v in ev.items()},
+        "peak_F_head": Quantity(series(result, "hammer.F_head").max(), "N"),
+        "peak_N_head": Quantity(series(result, "pile.N_head").max(), "N"),
+        "work_on_follower": Quantity(series(result, "hammer.W_follower")[-1], "J"),
+        "soil_dissipation": Quantity(series(result, "pile.W_damp_axial")[-1], "J"),
+        "first_blow_share_700_3000Hz": Quantity(100.0 * band_share(result), "%"),
+        "energy_balance_error": Quantity(100.0 * np.max(np.abs(balance - balance[0])) / e0, "%"),
     }
 
 
@@ -204,7 +218,8 @@ SCENARIO = Scenario(
     build=build,
     stop_time=0.05,
     step=1e-5,
-    record=["hammer.*", "pile.*"],
+    # what plot() and key_numbers() read; the other pile fields are 5 MB each
+    record=["hammer.*", "pile.*_head*", "pile.E_*", "pile.W_*", "pile.e_strain_axial", "pile.z_nodes"],
     plot=plot,
     key_numbers=key_numbers,
     options={"penetration": 40.0, "E_blow": 24e3, "k_A": 57.8e9, "alpha_deg": 1.0, "monolithic": False},

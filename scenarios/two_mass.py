@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from components.oscillator import Mass, SpringDamper, TwoMassOscillator, stable_step
-from cosim.scenario import Scenario
+from cosim.scenario import Quantity, Scenario
 from cosim.system import System
 
 
@@ -62,11 +62,11 @@ def plot(result: Any, directory: Path) -> list[Path]:
     return [plot_series(result, names, Path(directory) / "two_mass.png", "Two-mass oscillator")]
 
 
-def key_numbers(result: Any) -> dict[str, float]:
+def key_numbers(result: Any) -> dict[str, Quantity]:
     """Largest deviation of x_a from the undamped closed form (m), for the split system."""
     p = result.metadata["parameters"]
     xa, _ = exact_positions(result.time, p["a"]["m"], p["b"]["m"], p["spring"]["k"], p["a"]["x0"])
-    return {"max_error_x_a": float(np.max(np.abs(result["a.x"] - xa)))}
+    return {"max_error_x_a": Quantity(np.max(np.abs(result["a.x"] - xa)), "m")}
 
 
 SCENARIO = Scenario(

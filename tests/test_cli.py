@@ -1,5 +1,8 @@
 """The cosim command line, run in-process."""
 
+import re
+import warnings
+
 import pytest
 
 from cosim import Result
@@ -115,3 +118,51 @@ def test_run_to_csv_writes_the_npz_beside_it(tmp_path, capsys):
     assert Result.load(tmp_path / "osc.npz").status == "completed"
     assert main(["run", TWO_MASS, "-o", str(tmp_path / "osc.txt")]) == 2
     assert ".npz (lossless) or .csv" in capsys.readouterr().err
+
+
+def test_quantities_print_with_si_prefixes():
+    from cosim.scenario import Quantity, format_quantity
+
+    assert format_quantity(3e-5, "s") == "30 µs"
+    assert format_quantity(9.30456e6, "N") == "9.305 MN"
+    assert format_quantity(20781.9, "J") == "20.78 kJ"
+    assert format_quantity(0.0, "m") == "0 m" and format_quantity(float("nan"), "s") == "nan s"
+    assert format_quantity(938.0, "kg") == "938 kg"  # kg takes no second prefix
+    assert format_quantity(0.0021, "1") == "0.0021" and format_quantity(77.98, "%") == "77.98 %"
+    q = Quantity(3e-5, "s")
+    assert q * 2 == 6e-5 and str(q) == "30 µs"  # a float for arithmetic, a unit for printing
+
+
+def test_run_records_what_is_asked_and_says_what_it_wrote(tmp_path, capsys):
+    run = ["run", TWO_MASS, "--stop", "0.1", "--step", "0.001", "--no-plot", "--no-progress"]
+    assert main([*run, "-o", str(tmp_path / "few.npz"), "--record", "a.x,b.*"]) == 0
+    out = capsys.readouterr().out
+    few = Result.load(tmp_path / "few.npz")
+    assert sorted(few) == ["a.x", "b.F", "b.v", "b.x"]
+    size = (tmp_path / "few.npz").stat().st_size
+    assert f"cosim: wrote {tmp_path / 'few.npz'} ({size / 1000:.1f} kB)" in out
+    assert main([*run, "-o", str(tmp_path / "all.npz"), "--record", "all"]) == 0
+    every = Result.load(tmp_path / "all.npz")
+    assert "spring.x_a" in every and "a.F" in every and len(every) > len(few)  # inputs too
+    # the key number prints with its unit; a recording without its ports says so
+    assert main([*run, "-o", str(tmp_path / "d.npz")]) == 0
+    assert re.search(r"max_error_x_a = [\d.]+ [nµ]m\n", capsys.readouterr().out)
+    assert main([*run, "-o", str(tmp_path / "b.npz"), "--record", "b.*"]) == 0
+    assert "no key numbers: 'a.x' was not recorded" in capsys.readouterr().err
+
+
+def test_default_single_blow_run_is_quiet_small_and_prints_units(tmp_path, capsys):
+    """The first run a user makes: no warning the scenario intends, units on every key number."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert main(["run", "scenarios.single_blow:SCENARIO", "--stop", "0.004", "-o", str(tmp_path / "b.npz"),
+                     "--no-plot", "--no-progress"]) == 0
+    captured = capsys.readouterr()
+    assert "warning" not in captured.err.lower(), captured.err
+    lines = {l.split(" = ")[0].strip(): l.split(" = ")[1] for l in captured.out.splitlines() if " = " in l}
+    assert re.fullmatch(r"2\.69 ms", lines["t_ram_leaves_anvil"])
+    assert re.fullmatch(r"30 µs", lines["t_casing_leaves_anvil"])
+    assert lines["peak_F_head"].endswith(" MN") and lines["work_on_follower"].endswith(" kJ")
+    assert lines["energy_balance_error"].endswith(" %")
+    r = Result.load(tmp_path / "b.npz")
+    assert "pile.u_field_x" not in r and "pile.e_strain_axial" in r  # only what plots and numbers read

@@ -214,3 +214,25 @@ def test_connections_made_before_add_are_on_the_graph():
     assert s.graph.edges["a", "spring"]["connections"] == [("x", "x_a")]
     assert s.graph.edges["spring", "a"]["connections"] == [("F_a", "F")]
     assert "a.x -> spring.x_a" in s.describe()
+
+
+def test_inputs_left_free_on_purpose_give_no_warning_and_bad_declarations_are_listed():
+    s = System("free")
+    s.add("v", Vec())
+    s.add("g", Gain())
+    s.leave_free("v.u", reason="nothing drives it in this scenario")
+    assert s.validate() == ["unconnected inputs keep their start values: v.s, g.u"]
+    s.leave_free("v.s", "g.u")
+    assert s.validate() == []
+    r = s.run(0.02, 0.01, record=[])
+    assert r.metadata["free_inputs"] == {"v.u": "nothing drives it in this scenario", "v.s": "", "g.u": ""}
+
+    bad = System("bad")
+    bad.add("v", Vec())
+    bad.add("g", Gain())
+    bad.connect("v.n", "g.u")  # type mismatch aside, g.u is driven
+    bad.leave_free("w.u", "v.y", "g.u")
+    found = problems(bad)
+    assert any(p.startswith("'w.u': leave_free names no component 'w'") for p in found), found
+    assert any(p.startswith("v.y: leave_free names no input of v") for p in found), found
+    assert "g.u: declared free (leave_free) but driven by v.n; drop one of the two" in found
