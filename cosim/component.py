@@ -16,7 +16,9 @@ Call sequence (what the master does, and what a test harness may do by hand)::
 
 Optional: ``get_state()`` / ``set_state(s)`` save and restore the complete state (for
 iteration or rollback); ``max_step()`` reports the largest stable step for the current
-parameters.
+parameters; ``static_solve()`` puts the component in static equilibrium under its current
+inputs (called, repeatedly, between ``initialise`` and the first step when the system asks
+for a coupled static initialisation; see :mod:`cosim.coupling`).
 
 What each call may raise:
 
@@ -106,6 +108,13 @@ class Component:
 
     def initialise(self) -> None:
         """Leave initialisation; inputs hold their initial values now."""
+
+    def static_solve(self) -> None:
+        """Optional: set the state (and state outputs) to the static equilibrium under the
+        current inputs, at rest.  Must depend on the inputs and parameters only, not on an
+        earlier call: the master calls it once per interface iterate.  Components that do
+        not override it keep their initial state."""
+        raise NotImplementedError(f"{type(self).__name__} has no static solution")
 
     def evaluate(self) -> None:
         """Refresh outputs that depend directly on inputs (no-op for pure state outputs)."""

@@ -11,6 +11,7 @@ __all__ = [
     "ComponentError",
     "ParameterError",
     "StopRequested",
+    "ConvergenceError",
     "UnconnectedInputWarning",
     "StepSizeWarning",
 ]
@@ -86,3 +87,29 @@ class StopRequested(CosimError):
         self.reason = reason
         self.time = time
         super().__init__(reason or "stop requested")
+
+
+class ConvergenceError(ComponentError):
+    """An interface iteration did not converge; ``ports`` lists the ports still off, each
+    with its residual (blamed, as ``component``, on the first of them)."""
+
+    def __init__(self, component: str, message: str, ports: Sequence[str], **kw: Any):
+        super().__init__(component, message, **kw)
+        self.ports = list(ports)
+
+    @classmethod
+    def from_residual(cls, what: str, spec: Any, interface: Any, x: Any, r: Any, limit: Any,
+                      iterations: int) -> "ConvergenceError":
+        off = []
+        for name, unit, sl in zip(interface.ports, interface.units, interface.slices):
+            bad = ~(abs(r[sl]) <= limit[sl])
+            if bad.any():
+                i = int(abs(r[sl]).argmax())
+                off.append((name, f"{name}: residual {float(r[sl][i]):.3g} {unit or ''} at value "
+                                  f"{float(x[sl][i]):.6g} {unit or ''}".replace("  ", " ").rstrip()))
+        hint = ("use relaxation < 1 or method='newton'" if spec.method == "fixed-point"
+                else "raise max_iter, loosen tol, or check that static_solve depends on its inputs only")
+        message = (f"{what} did not converge in {iterations} iterations ({spec.method}, tol {spec.tol:g}): "
+                   + "; ".join(m for _, m in off) + f"; {hint}")
+        first = off[0][0].split(".")[0] if off else "(master)"
+        return cls(first, message, [n for n, _ in off])

@@ -3,7 +3,8 @@
 ``run_system`` checks the run's arguments and the wiring, sets every component up,
 compiles the plan (:mod:`cosim.plan`), binds the algorithm (:mod:`cosim.algorithm`),
 starts the observers (:mod:`cosim.observers`; the in-memory :class:`ResultRecorder` is
-one), initialises, and then at each communication point t_n = t0 + n*h (from the integer
+one), initialises (then, when asked, iterates the interface to a coupled static state,
+:mod:`cosim.coupling`), and then at each communication point t_n = t0 + n*h (from the integer
 counter n, never from summing h):
 
   1. propagate: outputs at t_n to the inputs they drive, in feedthrough order;
@@ -39,6 +40,7 @@ from typing import Any
 
 from .algorithm import ALGORITHMS, Algorithm, make_algorithm
 from .component import Component
+from .coupling import InterfaceIteration, can_solve_statically, static_initialise
 from .errors import ComponentError, ParameterError, StepSizeWarning, StopRequested, UnconnectedInputWarning
 from .metadata import run_metadata
 from .observers import Observer, ProgressBar, ResultRecorder, RunInfo, progress_wanted
@@ -63,6 +65,7 @@ def run_system(
     output: str | None = None,
     check_finite: bool = True,
     observers: Sequence[Observer] = (),
+    static_init: InterfaceIteration | bool | None = None,
 ) -> Result:
     """Run ``system`` (a :class:`~cosim.system.System`); see :meth:`System.run` and the module doc."""
     # ---------------------------------------------------------------- set-up checks
@@ -81,6 +84,18 @@ def run_system(
         raise ParameterError(f"system {system.name!r}: record_every={record_every!r}; use a whole number >= 1")
     if isinstance(record, str):
         record = [record]
+    if static_init is None:
+        static_init = getattr(system, "static_init", None)
+    elif static_init is True:
+        static_init = InterfaceIteration()
+    elif static_init is False:
+        static_init = None
+    elif not isinstance(static_init, InterfaceIteration):
+        raise ParameterError(f"system {system.name!r}: static_init={static_init!r}; use True, False or an "
+                             "InterfaceIteration")
+    if static_init is not None and not any(can_solve_statically(c) for c in system.components.values()):
+        raise ParameterError(f"system {system.name!r}: static initialisation asked for, but no component "
+                             "has static_solve(); drop it or give a component a static solution")
     notes = system.validate()
     for note in notes:
         warnings.warn(note, UnconnectedInputWarning, stacklevel=3)
@@ -166,6 +181,9 @@ def run_system(
                 comp.initialise()
                 current[0] = "(master)"
                 propagate()
+            if static_init is not None:
+                metadata["static_initialisation"] = static_initialise(
+                    comps, system.connections, propagate, static_init, current)
             for ex_name, fn in after.items():
                 current[0] = ex_name
                 fn(0)

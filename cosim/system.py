@@ -19,6 +19,7 @@ import attrs
 import networkx as nx
 
 from .component import Component
+from .coupling import InterfaceIteration
 from .errors import StepSizeWarning, UnconnectedInputWarning, WiringError
 from .ports import Causality, Port
 
@@ -76,6 +77,8 @@ class System:
         self._raw: list[tuple[str, str]] = []
         #: inputs meant to keep their start values ("comp.port" -> reason), see leave_free
         self.free_inputs: dict[str, str] = {}
+        #: coupled static initialisation before the first step (see initialise_statically)
+        self.static_init: InterfaceIteration | None = None
 
     # ------------------------------------------------------------------ building
     def add(self, name: str, component: Component, *, rate: int = 1, extrapolation: str = "hold") -> Component:
@@ -148,6 +151,13 @@ class System:
         """
         for ref in inputs:
             self.free_inputs[ref] = reason
+
+    def initialise_statically(self, **iteration: Any) -> None:
+        """Start runs from a coupled static equilibrium: after ``initialise``, components
+        with ``static_solve`` solve their static state for their inputs and the master
+        iterates the interface to consistency (:class:`~cosim.coupling.InterfaceIteration`
+        options: method "newton" or "fixed-point", tol, atol, max_iter, relaxation)."""
+        self.static_init = InterfaceIteration(**iteration)
 
     def add_step_limit(self, h_max: float, reason: str) -> None:
         """Warn when a run uses a macro step above ``h_max`` (e.g. a coupled-scheme limit)."""
