@@ -81,18 +81,15 @@ class Jacobi:
             raise stop
 
 
-class GaussSeidel:
+class GaussSeidel(Jacobi):
     """Components step in turn, each after a fresh propagation of the outputs."""
 
     name = "gauss-seidel"
 
     def bind(self, plan: Plan, step: float, propagate: Callable[[], None], current: list[str]) -> None:
-        self.h = step
-        self.steppers = plan.steppers
-        self.after = plan.after_step
+        super().bind(plan, step, propagate, current)
         self.leads = plan.extrapolators
         self.propagate = propagate
-        self.current = current
 
     def step(self, n: int, t: float) -> None:
         h, cur, after, leads, propagate = self.h, self.current, self.after, self.leads, self.propagate
