@@ -10,7 +10,6 @@ from __future__ import annotations
 import argparse
 import sys
 import time
-import warnings
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
@@ -23,9 +22,7 @@ def wall(monolithic: bool, record: list[str] | None) -> float:
     if record is not None and monolithic:
         record = [f"mono.{p}" for p in record]
     t0 = time.perf_counter()
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        system.run(SCENARIO.stop_time, SCENARIO.step, record=record, progress=False)
+    system.run(SCENARIO.stop_time, SCENARIO.step, record=record, progress=False)
     return time.perf_counter() - t0
 
 
@@ -35,7 +32,9 @@ def main() -> None:
     args = ap.parse_args()
     n = round(SCENARIO.stop_time / SCENARIO.step)
     print(f"single blow: {SCENARIO.stop_time * 1e3:g} ms simulated, h = {SCENARIO.step:g} s, {n} steps; best of {args.repeats}")
-    for label, record in (("recording every scalar output", None), ("recording nothing", [])):
+    cases = (("the scenario's default recording", list(SCENARIO.record or [])),
+             ("recording every scalar output", None), ("recording nothing", []))
+    for label, record in cases:
         co = min(wall(False, record) for _ in range(args.repeats))
         mono = min(wall(True, record) for _ in range(args.repeats))
         print(f"  {label}:")

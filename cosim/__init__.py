@@ -11,7 +11,7 @@ import importlib
 from typing import Any
 
 from .component import Component, component
-from .errors import ComponentError, CosimError, ParameterError, WiringError
+from .errors import ComponentError, CosimError, ParameterError, StopRequested, WiringError
 from .ports import (
     Causality,
     Port,
@@ -34,6 +34,10 @@ __all__ = [
     "ComponentError",
     "ParameterError",
     "CosimError",
+    "StopRequested",
+    "Observer",
+    "Scenario",
+    "Quantity",
     "Port",
     "Causality",
     "Variability",
@@ -51,6 +55,9 @@ _LAZY = {
     "FMUComponent": ("cosim.fmu", "FMUComponent"),
     "export_fmu": ("cosim.export", "export_fmu"),
     "run_isolated": ("cosim.testing", "run_isolated"),
+    "Observer": ("cosim.observers", "Observer"),
+    "Scenario": ("cosim.scenario", "Scenario"),
+    "Quantity": ("cosim.scenario", "Quantity"),
 }
 
 

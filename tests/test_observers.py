@@ -10,6 +10,7 @@ from cosim import Component, System, component, input_port, output_port
 from cosim.algorithm import GaussSeidel, Jacobi
 from cosim.errors import ComponentError, ParameterError, StopRequested
 from cosim.observers import Observer, ResultRecorder
+from cosim.scenario import Scenario
 from tests.test_master import Clock, Double, Faulty, Probe
 
 
@@ -157,3 +158,19 @@ def test_stop_keeps_the_last_row_whatever_the_sampling_and_a_refused_step_ends_b
     r = stair_system(refuse=True).run(20.0, 0.5)
     assert r.status == "terminated by stair: end of stairs" and r.metadata["terminated_at"] == 8.5
     assert r.time[-1] == 8.5 and r["stair.counter"][-1] == 8.0
+
+
+def _stairs(**_: object) -> System:
+    return stair_system()
+
+
+#: a scenario the CLI test names by its module:attribute spec
+STAIRS = Scenario(name="stairs", description="Stair-like stop at 9 s", build=_stairs, stop_time=20.0, step=0.5)
+
+
+def test_cli_reports_a_terminated_run_as_a_clean_end(tmp_path, capsys):
+    from cosim.cli import main
+
+    assert main(["run", "tests.test_observers:STAIRS", "-o", str(tmp_path / "s.npz"), "--no-progress"]) == 0
+    out = capsys.readouterr().out
+    assert "cosim: terminated by stair: end of stairs: 19 points" in out
