@@ -5,6 +5,10 @@
     cosim inspect FMU-or-module:Class
     cosim graph SCENARIO [-o picture.png]
     cosim list
+    cosim <plugin command> ...   (added by applications through the cosim.commands entry points)
+
+Scenarios are the ones applications register (entry-point group cosim.scenarios) or any
+``module:attribute`` naming a Scenario record.
 """
 
 from __future__ import annotations
@@ -58,7 +62,7 @@ def _load_class(ref: str) -> type:
 
 def cmd_run(args: argparse.Namespace) -> int:
     from .errors import ComponentError, CosimError
-    from .scenario import load_scenario
+    from .scenario import Quantity, load_scenario
 
     scenario = load_scenario(args.scenario)
     comp_params, options = _split_params(args.param or [])
@@ -78,7 +82,7 @@ def cmd_run(args: argparse.Namespace) -> int:
               file=sys.stderr)
         return 2
     out.parent.mkdir(parents=True, exist_ok=True)
-    record = args.record or scenario.record
+    record = _record_patterns(args.record) if args.record else scenario.record
     print(f"cosim: running {scenario.name!r} to t = {stop:g} s with h = {step:g} s ({round(stop / step)} steps)")
     status = 0
     try:
@@ -91,27 +95,57 @@ def cmd_run(args: argparse.Namespace) -> int:
         if exc.result is not None:
             if csv_out is not None:
                 exc.result.to_csv(csv_out)
-            print(f"cosim: {len(exc.result.time)} points recorded before the failure were saved to {out}"
-                  + (f" and {csv_out}" if csv_out is not None else ""), file=sys.stderr)
+            print(f"cosim: {len(exc.result.time)} points recorded before the failure were saved to {out} "
+                  f"({file_size(out)})" + (f" and {csv_out}" if csv_out is not None else ""), file=sys.stderr)
         return 2
     except CosimError as exc:
         print(f"cosim: {exc}", file=sys.stderr)
         return 2
     if csv_out is not None:
         result.to_csv(csv_out)
-    print(f"cosim: {result.status}: {len(result.time)} points of {len(result)} series -> {out}"
-          + (f", {csv_out}" if csv_out is not None else ""))
-    if result.status != "completed":
-        status = 130
+    print(f"cosim: {result.status}: {len(result.time)} points of {len(result)} series")
+    for path in (out, csv_out):
+        if path is not None:
+            print(f"cosim: wrote {path} ({file_size(path)})")
+    if result.status != "completed" and not result.status.startswith("terminated by"):
+        status = 130  # interrupted
     if scenario.key_numbers is not None and result.status == "completed":
-        for k, v in scenario.key_numbers(result).items():
-            print(f"    {k} = {v:.6g}")
+        try:
+            numbers = scenario.key_numbers(result)
+        except KeyError as exc:
+            print(f"cosim: no key numbers: {exc.args[0] if exc.args else exc} (the scenario's default "
+                  "recording has what they need)", file=sys.stderr)
+        else:
+            for k, v in numbers.items():
+                print(f"    {k} = {v if isinstance(v, Quantity) else format(v, '.6g')}")
     if scenario.plot is not None and not args.no_plot:
         plot_dir = Path(args.plot_dir) if args.plot_dir else out.parent
         plot_dir.mkdir(parents=True, exist_ok=True)
-        for path in scenario.plot(result, plot_dir):
-            print(f"    plot: {path}")
+        try:
+            paths = scenario.plot(result, plot_dir)
+        except KeyError as exc:
+            print(f"cosim: no plots: {exc.args[0] if exc.args else exc} (the scenario's default "
+                  "recording has what they need)", file=sys.stderr)
+        else:
+            for path in paths:
+                print(f"    plot: {path}")
     return status
+
+
+def _record_patterns(items: list[str]) -> list[str]:
+    """``--record`` values: glob patterns, comma-separated or repeated; ``all``: every port."""
+    patterns = [p.strip() for item in items for p in item.split(",") if p.strip()]
+    return ["*"] if "all" in patterns else patterns
+
+
+def file_size(path: Path) -> str:
+    """The size of a file in kB/MB/GB (powers of 1000)."""
+    size = float(path.stat().st_size)
+    for unit in ("B", "kB", "MB", "GB"):
+        if size < 1000 or unit == "GB":
+            return f"{size:.0f} {unit}" if unit == "B" else f"{size:.1f} {unit}"
+        size /= 1000
+    raise AssertionError  # pragma: no cover
 
 
 def cmd_export(args: argparse.Namespace) -> int:
@@ -197,23 +231,45 @@ def draw_graph(system: Any, path: Path) -> Path:
 
 
 def cmd_list(args: argparse.Namespace) -> int:
-    from .scenario import list_scenarios, load_scenario
+    from .scenario import list_scenarios, load_scenario, nothing_registered
 
-    for name in list_scenarios():
-        print(f"{name:16s} {load_scenario(name).description}")
+    names = list_scenarios()
+    if not names:
+        raise nothing_registered("no scenarios to list")
+    for name in names:
+        scenario = load_scenario(name)
+        print(f"{name:16s} {scenario.description}" + ("  [default]" if scenario.default else ""))
     return 0
+
+
+def add_plugin_commands(sub: Any) -> None:
+    """Let each ``cosim.commands`` entry point add its subcommand: ``register(subparsers)``.
+
+    A plugin that fails to load is reported on stderr; the other commands keep working.
+    """
+    from .registry import COMMAND_GROUP, entry_points
+
+    for ep in entry_points(COMMAND_GROUP):
+        try:
+            register = ep.load()
+            register(sub)
+        except Exception as exc:  # a broken plugin must not take the built-in commands down
+            print(f"cosim: warning: command plugin {ep.name} = {ep.value!r} not available: "
+                  f"{type(exc).__name__}: {exc}", file=sys.stderr)
 
 
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="cosim", description="pilecosim co-simulation command line")
     sub = ap.add_subparsers(dest="command", required=True)
-    r = sub.add_parser("run", help="run a scenario (default: the single-blow scenario)")
-    r.add_argument("scenario", nargs="?", default=None)
+    r = sub.add_parser("run", help="run a scenario (default: the one its application marks default)")
+    r.add_argument("scenario", nargs="?", default=None, help="registered name (see cosim list) or module:attribute")
     r.add_argument("--param", "-p", action="append", metavar="comp.name=value", help="component parameter or scenario option")
     r.add_argument("--stop", type=float, help="stop time [s]")
     r.add_argument("--step", type=float, help="macro step [s]")
     r.add_argument("-o", "--output", help="result file (.npz); default out/<scenario>.npz")
-    r.add_argument("--record", action="append", metavar="PATTERN", help="ports to record (glob), repeatable")
+    r.add_argument("--record", action="append", metavar="PATTERN",
+                   help="ports to record instead of the scenario's default: glob patterns such as 'pile.*_head*', "
+                        "comma-separated or repeated; 'all' records every port")
     r.add_argument("--record-every", type=int, default=None, help="record every k-th step")
     r.add_argument("--plot-dir", help="directory for plots (default: next to the result)")
     r.add_argument("--no-plot", action="store_true")
@@ -230,11 +286,12 @@ def build_parser() -> argparse.ArgumentParser:
     i.add_argument("target", metavar="FMU-or-module:Class")
     i.set_defaults(func=cmd_inspect)
     g = sub.add_parser("graph", help="print and draw a scenario's wiring")
-    g.add_argument("scenario")
+    g.add_argument("scenario", help="registered name or module:attribute")
     g.add_argument("-o", "--output", help="picture file (.png)")
     g.set_defaults(func=cmd_graph)
     ls = sub.add_parser("list", help="list scenarios")
     ls.set_defaults(func=cmd_list)
+    add_plugin_commands(sub)
     return ap
 
 
@@ -247,6 +304,10 @@ def main(argv: list[str] | None = None) -> int:
     from .errors import CosimError
 
     args = build_parser().parse_args(argv)
+    if not callable(getattr(args, "func", None)):
+        print(f"cosim: command {args.command!r} has no handler: its register() must call "
+              "set_defaults(func=...) on the subparser it adds", file=sys.stderr)
+        return 2
     with warnings.catch_warnings():
         warnings.simplefilter("default")
         warnings.showwarning = _show_warning

@@ -19,7 +19,8 @@ import attrs
 import networkx as nx
 
 from .component import Component
-from .errors import WiringError
+from .coupling import InterfaceIteration
+from .errors import StepSizeWarning, UnconnectedInputWarning, WiringError
 from .ports import Causality, Port
 
 if TYPE_CHECKING:
@@ -29,14 +30,6 @@ __all__ = ["System", "Connection", "Endpoint", "UnconnectedInputWarning", "StepS
 
 _NAME_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 _INDEX_RE = re.compile(r"^(?P<port>.+)\[(?P<index>\d+)\]$")
-
-
-class UnconnectedInputWarning(UserWarning):
-    """Inputs that nothing drives keep their start values."""
-
-
-class StepSizeWarning(UserWarning):
-    """The step size is above a stability limit that a scenario registered."""
 
 
 @attrs.frozen
@@ -82,6 +75,10 @@ class System:
         self.step_limits: list[StepLimit] = []
         self._problems: list[str] = []
         self._raw: list[tuple[str, str]] = []
+        #: inputs meant to keep their start values ("comp.port" -> reason), see leave_free
+        self.free_inputs: dict[str, str] = {}
+        #: coupled static initialisation before the first step (see initialise_statically)
+        self.static_init: InterfaceIteration | None = None
 
     # ------------------------------------------------------------------ building
     def add(self, name: str, component: Component, *, rate: int = 1, extrapolation: str = "hold") -> Component:
@@ -144,6 +141,23 @@ class System:
             if not self.graph.has_edge(src.component, dst.component):
                 self.graph.add_edge(src.component, dst.component, connections=[])
             self.graph.edges[src.component, dst.component]["connections"].append((src.port_ref, dst.port_ref))
+
+    def leave_free(self, *inputs: str, reason: str = "") -> None:
+        """Declare inputs that are meant to keep their start values: no warning for them.
+
+        Checked by :meth:`validate` like a connection: each must be an input of a
+        component in the system and driven by nothing.  ``reason`` goes to the run's
+        metadata (``free_inputs``).
+        """
+        for ref in inputs:
+            self.free_inputs[ref] = reason
+
+    def initialise_statically(self, **iteration: Any) -> None:
+        """Start runs from a coupled static equilibrium: after ``initialise``, components
+        with ``static_solve`` solve their static state for their inputs and the master
+        iterates the interface to consistency (:class:`~cosim.coupling.InterfaceIteration`
+        options: method "newton" or "fixed-point", tol, atol, max_iter, relaxation)."""
+        self.static_init = InterfaceIteration(**iteration)
 
     def add_step_limit(self, h_max: float, reason: str) -> None:
         """Warn when a run uses a macro step above ``h_max`` (e.g. a coupled-scheme limit)."""
@@ -288,12 +302,13 @@ class System:
         # loops among the connections that are otherwise sound, so they are listed too
         sound = [c for uses in driven.values() for _, c in uses]
         problems.extend(self._loop_problems(ports, sound))
+        problems.extend(self._free_input_problems(ports, driven))
         if problems:
             raise WiringError(problems)
         unconnected = []
         for comp, pmap in ports.items():
             for pname, p in pmap.items():
-                if p.causality is Causality.INPUT:
+                if p.causality is Causality.INPUT and f"{comp}.{pname}" not in self.free_inputs:
                     uses = driven.get((comp, pname), [])
                     if not uses:
                         unconnected.append(f"{comp}.{pname}")
@@ -303,6 +318,19 @@ class System:
         if unconnected:
             notes.append("unconnected inputs keep their start values: " + ", ".join(unconnected))
         return notes
+
+    def _free_input_problems(self, ports: dict[str, dict[str, Port]], driven: dict) -> list[str]:
+        problems = []
+        for ref in self.free_inputs:
+            comp, _, pname = ref.partition(".") if isinstance(ref, str) else ("", "", "")
+            if comp not in ports:
+                problems.append(f"{ref!r}: leave_free names no component {comp!r}{_did_you_mean(comp, ports)}")
+            elif pname not in ports[comp] or ports[comp][pname].causality is not Causality.INPUT:
+                problems.append(f"{ref}: leave_free names no input of {comp}{_did_you_mean(pname, _inputs(ports[comp]))}")
+            elif (comp, pname) in driven:
+                srcs = ", ".join(str(c.source) for _, c in driven[(comp, pname)])
+                problems.append(f"{ref}: declared free (leave_free) but driven by {srcs}; drop one of the two")
+        return problems
 
     def port_graph(
         self, ports: dict[str, dict[str, Port]] | None = None, connections: Sequence[Connection] | None = None
@@ -348,8 +376,12 @@ class System:
         ``scheme``, ``"jacobi"`` (outputs propagated in feedthrough order at each
         communication point, then every component steps from the same t_n) or
         ``"gauss-seidel"`` (components step in turn, each seeing the outputs of those
-        before it at t_{n+1}); ``progress``; ``output``, a path the result is saved to,
-        also on failure or interrupt; ``check_finite``.
+        before it at t_{n+1}), or an :class:`~cosim.algorithm.Algorithm` instance;
+        ``progress``; ``output``, a path the result is saved to, also on failure or
+        interrupt; ``check_finite``; ``observers``, extra
+        :class:`~cosim.observers.Observer` objects called at every communication point.
+        A component that raises :class:`~cosim.errors.StopRequested` ends the run cleanly
+        (status ``"terminated by <component>: <reason>"``, every row kept).
         """
         from .master import run_system
 
