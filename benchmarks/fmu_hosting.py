@@ -3,7 +3,7 @@
 The same FMI 2 FMU (the exported ``Mass``) is driven in the same process twice:
 
 * **master**: a :class:`~cosim.system.System` with the FMU (via
-  :class:`~cosim.fmu.FMUComponent`) and a native ``SpringDamper`` whose free end is fixed,
+  :class:`~cosim.fmi.component.FMUComponent`) and a native ``SpringDamper`` whose free end is fixed,
   so F = k (0 - x) + c (0 - v) closes the loop; the mass position is recorded every step;
 * **raw**: fmpy's ``FMU2Slave`` called by hand, ``setReal([F]) / doStep / getReal([x, v])``
   per step, with the same force arithmetic in Python and the position appended to a list.
@@ -29,7 +29,7 @@ K, C, M, X0, H = 50.0, 0.3, 2.0, 0.1, 1e-3
 def _master(fmu: Path, n_steps: int) -> tuple[float, np.ndarray]:
     from components.oscillator import SpringDamper
     from cosim import System
-    from cosim.fmu import FMUComponent
+    from cosim.fmi import FMUComponent
 
     system = System("fmu_hosting")
     system.add("mass", FMUComponent(fmu))
@@ -82,7 +82,7 @@ def _raw(fmu: Path, n_steps: int) -> tuple[float, np.ndarray]:
 def fmu_hosting(n_steps: int = 20000) -> dict[str, Any]:
     """Time both arms (best of 3 each, interleaved); return per-step costs and their ratio."""
     from components.oscillator import Mass
-    from cosim.export import export_fmu
+    from cosim.fmi import export_fmu
 
     with tempfile.TemporaryDirectory(prefix="fmu_hosting_") as tmp:
         fmu = export_fmu(Mass, Path(tmp) / "mass.fmu", 2, {"m": M, "x0": X0})

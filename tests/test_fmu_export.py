@@ -300,12 +300,18 @@ def test_runs_where_the_project_is_not_importable(fmus: dict, native_osc: dict, 
     assert max_rel_diff(got, native_osc) <= 1e-12
 
 
-def test_bundle_holds_core_and_components(fmus: dict) -> None:
-    names = set(zipfile.ZipFile(fmus["mass", 2]).namelist())
-    for mod in ("__init__", "component", "ports", "errors"):
-        assert f"resources/cosim/{mod}.py" in names
+@pytest.mark.parametrize("version", VERSIONS)
+def test_bundle_holds_the_declared_files(fmus: dict, version: int) -> None:
+    from cosim.fmi.export import BUNDLED_COSIM, BUNDLED_PACKAGES
+
+    names = set(zipfile.ZipFile(fmus["mass", version]).namelist())
+    assert {f"resources/{rel}" for rel in BUNDLED_COSIM} <= names
     assert "resources/cosim/system.py" not in names  # networkx is not a host requirement
-    assert "resources/components/__init__.py" in names and "resources/components/oscillator.py" in names
+    repo = Path(__file__).resolve().parent.parent
+    for pkg in BUNDLED_PACKAGES:
+        shipped = {p.relative_to(repo).as_posix() for p in (repo / pkg).rglob("*")
+                   if p.is_file() and "__pycache__" not in p.parts}
+        assert shipped and {f"resources/{rel}" for rel in shipped} <= names  # code and data files
 
 
 def test_native_parameter_error_surfaces_with_fmu_log(fmus: dict) -> None:
@@ -386,13 +392,18 @@ def test_host_copy_of_project_preferred_when_importable(fmus: dict, tmp_path: Pa
         f"simulate_fmu({str(fmus['osc', 2])!r}, stop_time=0.05, step_size=0.01)\n"
         "print(json.dumps([sys.modules['cosim'].__file__, sys.modules['components'].__file__]))\n"
     )
-    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path, timeout=120)
+    import os
+
+    # importable through PYTHONPATH, as an editable install would make it
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parent.parent)}
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path, timeout=120,
+                          env=env)
     assert proc.returncode == 0, proc.stderr
     cosim_file, components_file = json.loads(proc.stdout.strip().splitlines()[-1])
     for path in (cosim_file, components_file):
         assert "/resources/" not in path.replace("\\", "/")  # the host's copy, not the bundled one
     probe = subprocess.run([sys.executable, "-c", "import cosim, components; print(cosim.__file__)"],
-                           capture_output=True, text=True, cwd=tmp_path, timeout=60)
+                           capture_output=True, text=True, cwd=tmp_path, timeout=60, env=env)
     assert cosim_file == probe.stdout.strip()
 
 

@@ -1,0 +1,753 @@
+"""FMI 2.0 / 3.0 co-simulation FMUs as components (the only FMI importer of the project).
+
+``FMUComponent(path, parameters)`` reads the modelDescription into plain records
+(:mod:`cosim.fmi.model`), exposes its variables as :class:`~cosim.ports.Port` records and
+drives the FMU through one binding per FMI version (:mod:`cosim.fmi.fmi2`,
+:mod:`cosim.fmi.fmi3`).  Nothing outside :mod:`cosim.fmi` sees FMI names, value
+references or ctypes.
+
+Mapping
+-------
+* causality ``parameter``/``structuralParameter`` -> parameter, ``input``/``output`` ->
+  input/output, ``local``/``calculatedParameter`` -> local (recordable); ``independent``
+  (time) is not a port.
+* FMI 2 ``Real`` / FMI 3 ``Float64``/``Float32`` -> Real, integer and enumeration types ->
+  Integer, ``Boolean``, ``String``.  Unit: the variable's ``unit`` attribute, for FMI 2
+  falling back to that of its ``declaredType``.
+* Output feedthrough from ModelStructure: no ``dependencies`` attribute -> ``depends_on=None``
+  (all inputs, FMI's rule); an empty one -> ``()`` (a state output); otherwise the input
+  ports listed.
+* FMI 2 scalars ``name[0] .. name[n-1]`` (or ``name[i,j]``) of one causality are regrouped
+  into one array port ``name`` when ``group_arrays`` (how :mod:`cosim.fmi.export` flattens
+  array ports), FMI 3 array variables (``Dimension``) are array ports.
+
+Value access is batched: :meth:`FMUComponent.make_getter` / :meth:`make_setter` precompute
+one value-reference array and one value buffer per FMI type and call the shared library
+functions (``fmi2GetReal`` ...) directly, once per type per call, without fmpy's per-call
+wrapper (which allocates both arrays on every call).
+
+Errors, logging and termination
+-------------------------------
+The FMU's log messages are captured through the logger callback (kept, last 500, on the
+component; forwarded to the ``cosim.fmu`` Python logger at or above ``log_level``).  An FMI
+status Warning is a Python ``logging`` warning; Discard, Error and Fatal raise
+:class:`~cosim.errors.ComponentError` naming the component, the FMU file and the FMI
+function that failed, with the FMU's own log lines in ``log``.  An FMU that asks to end
+the run (FMI 2: Discard from fmi2DoStep with ``fmi2GetBooleanStatus(fmi2Terminated)``
+true; FMI 3: ``terminateSimulation`` from fmi3DoStep) makes :meth:`FMUComponent.do_step`
+raise :class:`~cosim.errors.StopRequested` with the time up to which its results are
+valid (``fmi2LastSuccessfulTime`` / ``lastSuccessfulTime``).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import difflib
+import logging
+import math
+import re
+import shutil
+import weakref
+from collections import deque
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+import attrs
+import numpy as np
+
+from ..component import Component
+from ..errors import ComponentError, ParameterError, StopRequested
+from ..ports import Causality, Port, Variability, VarType
+from . import fmi2, fmi3
+from .model import ModelDescription, Variable, read_model
+
+__all__ = ["FMUComponent", "FMUState"]
+
+logger = logging.getLogger("cosim.fmu")
+
+_STATUS = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
+_STATUS_LEVEL = [logging.DEBUG, logging.WARNING, logging.WARNING, logging.ERROR, logging.CRITICAL, logging.INFO]
+
+_CAUSALITY = {
+    "parameter": Causality.PARAMETER,
+    "structuralParameter": Causality.PARAMETER,
+    "input": Causality.INPUT,
+    "output": Causality.OUTPUT,
+    "local": Causality.LOCAL,
+    "calculatedParameter": Causality.LOCAL,
+}
+_BINDINGS = {2: (fmi2.Fmi2Binding, fmi2.TYPES), 3: (fmi3.Fmi3Binding, fmi3.TYPES)}
+
+_ELEMENT_RE = re.compile(r"^(?P<base>.+)\[(?P<idx>\d+(?:,\d+)*)\]$")
+
+
+# --------------------------------------------------------------------------- records
+@attrs.define
+class _Var:
+    """Where one port lives in the FMU: its FMI type, value references and element count."""
+
+    port: Port
+    kind: str  # function suffix: Real/Integer/Boolean/String (FMI 2), Float64/... (FMI 3)
+    ctype: Any
+    vrs: list[int]
+    n_values: int
+
+
+@attrs.define
+class FMUState:
+    """An opaque FMU state from getFMUstate; freed when the component terminates."""
+
+    owner: str
+    handle: Any
+
+
+def _parse_start(text: Any, vtype: VarType, shape: tuple[int, ...]) -> Any:
+    if text is None:
+        if shape:
+            return np.zeros(shape)
+        return {VarType.REAL: 0.0, VarType.INTEGER: 0, VarType.BOOLEAN: False, VarType.STRING: ""}[vtype]
+    if vtype is VarType.STRING:
+        return str(text)
+    if shape:
+        vals = np.array([float(v) for v in str(text).split()], dtype=float)
+        return np.array(np.broadcast_to(vals, (math.prod(shape),)).reshape(shape)) if vals.size == 1 else vals.reshape(shape)
+    if vtype is VarType.REAL:
+        return float(text)
+    if vtype is VarType.BOOLEAN:
+        return str(text).strip().lower() in ("true", "1")
+    return int(text)
+
+
+def _num(text: Any) -> float | None:
+    try:
+        return None if text is None else float(text)
+    except (TypeError, ValueError):
+        return None
+
+
+class FMUComponent(Component):
+    """An FMI 2.0 or 3.0 co-simulation FMU behind the component contract.
+
+    ``parameters`` override FMU parameter start values (checked against the
+    modelDescription: unknown names, non-parameters, wrong types and values outside
+    min/max raise :class:`~cosim.errors.ParameterError`).  They are applied after
+    instantiation, before initialisation.  ``group_arrays`` regroups FMI 2 scalars
+    ``x[0]..x[n-1]`` into one array port ``x``.  ``log_level`` is the lowest Python logging
+    level at which the FMU's messages are forwarded to the ``cosim.fmu`` logger (all are
+    kept in :attr:`log`).  The FMU is always instantiated with ``loggingOn``: some FMUs
+    (pythonfmu's) drop even their Fatal messages otherwise.
+    """
+
+    def __init__(
+        self,
+        path: str | Path,
+        parameters: dict[str, Any] | None = None,
+        *,
+        group_arrays: bool = True,
+        log_level: int = logging.WARNING,
+    ):
+        self.path = Path(path)
+        if not self.path.exists():
+            raise FileNotFoundError(f"FMUComponent: no FMU file {str(self.path)!r}")
+        try:
+            md = read_model(self.path)
+        except ValueError as exc:
+            raise ParameterError(f"FMUComponent: {exc}; only co-simulation FMUs can be imported") from exc
+        except Exception as exc:
+            raise ParameterError(f"FMUComponent: cannot read the modelDescription of {self.path.name}: {exc}") from exc
+        self.model_description: ModelDescription = md
+        self.fmi_major = md.fmi_major
+        if self.fmi_major not in _BINDINGS:
+            raise ParameterError(f"FMUComponent: {self.path.name} is FMI {md.fmi_version}; only FMI 2.0 and 3.0 are supported")
+        self.model_name: str = md.model_name
+        self.description = md.description  # type: ignore[misc]
+        self.log_level = log_level
+        self.log: deque[str] = deque(maxlen=500)
+        self._group = group_arrays
+        self._vars: dict[str, _Var] = {}
+        self._ports: dict[str, Port] = {}
+        self._build_ports()
+        self._param_values: dict[str, Any] = {
+            n: p.start for n, p in self._ports.items() if p.causality is Causality.PARAMETER
+        }
+        self._overrides: dict[str, Any] = {}
+        self._binding: fmi2.Fmi2Binding | fmi3.Fmi3Binding | None = None
+        self._unzip_dir: str | None = None
+        self._handle: Any = None
+        self._step: Callable[[float, float], tuple[int, bool, float | None]] | None = None
+        self._fn: dict[str, Any] = {}
+        self._states: list[FMUState] = []
+        self._initialised = False
+        self._failed = False
+        self._step_gen = 0
+        self._cache_gen = -1
+        self._state_cache: dict[str, Any] = {}
+        self._input_cache: dict[str, np.ndarray] = {}
+        for name, value in (parameters or {}).items():
+            self._set_parameter(name, value)
+
+    # ------------------------------------------------------------------ ports
+    def _build_ports(self) -> None:
+        md = self.model_description
+        table = _BINDINGS[self.fmi_major][1]
+        v2 = self.fmi_major == 2
+        order = {v.name: i for i, v in enumerate(md.variables)}
+        groups: dict[tuple[str, str], list[tuple[tuple[int, ...], Variable]]] = {}
+        singles: list[Variable] = []
+        for v in md.variables:
+            if v.causality not in _CAUSALITY or v.type not in table:
+                continue
+            if not v2 and v.shape and table[v.type][0] != "Real":
+                # ports may only be Real arrays (cosim.ports): leave this one out, loudly
+                logger.warning(
+                    "FMU %s: %s array variable %r is not supported and is not exposed as a port",
+                    self.path.name, v.type, v.name,
+                )
+                continue
+            m = _ELEMENT_RE.match(v.name) if (self._group and v2) else None
+            if m and table[v.type][0] == "Real":
+                idx = tuple(int(i) for i in m.group("idx").split(","))
+                groups.setdefault((m.group("base"), v.causality), []).append((idx, v))
+            else:
+                singles.append(v)
+        # a group becomes an array port only if its indices fill a whole box 0..n-1
+        entries: list[tuple[int, str, list[Variable], tuple[int, ...]]] = []  # (order, name, vars, shape)
+        for (base, _caus), members in groups.items():
+            ndim = {len(i) for i, _ in members}
+            shape = tuple(max(i[k] for i, _ in members) + 1 for k in range(next(iter(ndim)))) if len(ndim) == 1 else ()
+            if (
+                len(ndim) != 1
+                or len(members) != math.prod(shape)
+                or len({i for i, _ in members}) != len(members)
+                or any(m.name == base for m in singles)
+            ):
+                singles.extend(v for _, v in members)
+                continue
+            members.sort(key=lambda iv: iv[0])
+            entries.append((order[members[0][1].name], base, [v for _, v in members], shape))
+        for v in singles:
+            entries.append((order[v.name], v.name, [v], () if v2 else v.shape))
+        entries.sort(key=lambda e: e[0])
+
+        port_of_var: dict[str, str] = {}
+        members_of: dict[str, list[Variable]] = {}
+        deps_by_var = {u.name: u.dependencies for u in md.outputs}
+        for _, name, members, shape in entries:
+            v = members[0]
+            vtype_name, kind, ctype = table[v.type]
+            vtype = VarType(vtype_name)
+            if len(members) > 1:
+                start = np.array([_parse_start(m.start, vtype, ()) for m in members], dtype=float).reshape(shape)
+            else:
+                start = _parse_start(v.start, vtype, shape)
+            for m in members:
+                port_of_var[m.name] = name
+            members_of[name] = members
+            try:
+                variability = Variability(v.variability) if v.variability else None
+            except ValueError:
+                variability = None
+            self._ports[name] = Port(
+                name=name,
+                causality=_CAUSALITY[v.causality],
+                type=vtype,
+                variability=variability,
+                unit=v.unit,
+                start=start,
+                description=v.description,
+                shape=shape,
+                min=_num(v.min),
+                max=_num(v.max),
+                depends_on=None,
+            )
+            n_values = math.prod(shape) if shape else 1
+            self._vars[name] = _Var(self._ports[name], kind, ctype, [m.value_reference for m in members], n_values)
+
+        # output feedthrough: union over the elements of a (regrouped) port
+        for name, var in self._vars.items():
+            port = var.port
+            if port.causality is not Causality.OUTPUT:
+                if port.causality is not Causality.PARAMETER:
+                    self._ports[name] = attrs.evolve(port, depends_on=())
+                    var.port = self._ports[name]
+                continue
+            deps: list[str] | None = []
+            for m in members_of[name]:
+                d = deps_by_var.get(m.name)
+                if m.name not in deps_by_var or d is None:
+                    deps = None
+                    break
+                for dv in d:
+                    pn = port_of_var.get(dv)
+                    if pn is not None and self._ports[pn].causality is Causality.INPUT and pn not in deps:
+                        deps.append(pn)
+            self._ports[name] = attrs.evolve(port, depends_on=None if deps is None else tuple(deps))
+            var.port = self._ports[name]
+
+    @property
+    def ports(self) -> dict[str, Port]:
+        return dict(self._ports)
+
+    @property
+    def parameters(self) -> dict[str, Any]:
+        return {n: (v.copy() if isinstance(v, np.ndarray) else v) for n, v in self._param_values.items()}
+
+    def _label(self) -> str:
+        return self.instance_name or self.model_name
+
+    def _who(self) -> str:
+        return f"{self._label()} (FMU {self.path.name})"
+
+    # ------------------------------------------------------------------ parameters
+    def _set_parameter(self, name: str, value: Any) -> None:
+        port = self._ports.get(name)
+        if port is None or port.causality is not Causality.PARAMETER:
+            params = [n for n, p in self._ports.items() if p.causality is Causality.PARAMETER]
+            close = difflib.get_close_matches(name, params, n=3, cutoff=0.5)
+            what = f" ({name!r} is an {port.causality.value}, not a parameter)" if port is not None else ""
+            hint = (
+                f"; did you mean {' or '.join(repr(c) for c in close)}?"
+                if close
+                else (f"; its parameters are {', '.join(params)}" if params else "; it has no parameters")
+            )
+            raise ParameterError(f"{self._who()}: no parameter {name!r}{what}{hint}")
+        value = self._check_value(port, value)
+        self._param_values[name] = value
+        self._overrides[name] = value
+        self._ports[name] = attrs.evolve(port, start=value)
+        self._vars[name].port = self._ports[name]
+
+    def _check_value(self, port: Port, value: Any) -> Any:
+        unit = f" {port.unit}" if port.unit else ""
+        try:
+            if port.type is VarType.REAL:
+                arr = np.asarray(value, dtype=float)
+                if arr.shape != port.shape:
+                    raise ValueError(f"shape {arr.shape}, expected {port.shape or 'a scalar'}")
+                converted: Any = arr.copy() if port.shape else float(arr)
+            elif port.type is VarType.INTEGER:
+                if isinstance(value, bool) or int(value) != value:
+                    raise ValueError("not a whole number")
+                converted, arr = int(value), np.asarray(int(value), dtype=float)
+            elif port.type is VarType.BOOLEAN:
+                if not isinstance(value, (bool, np.bool_, int)) or value not in (0, 1):
+                    raise ValueError("not a boolean")
+                converted, arr = bool(value), None
+            else:
+                converted, arr = str(value), None
+        except (TypeError, ValueError) as exc:
+            raise ParameterError(
+                f"{self._who()}: parameter {port.name!r} = {value!r}{unit} is invalid ({exc}); "
+                f"expected a {port.type.value}" + (f" array of shape {port.shape}" if port.shape else "")
+            ) from None
+        if arr is not None and port.type is VarType.REAL and not np.all(np.isfinite(arr)):
+            raise ParameterError(f"{self._who()}: parameter {port.name!r} = {value!r}{unit} is invalid; expected a finite value")
+        if arr is not None and (
+            (port.min is not None and np.any(arr < port.min)) or (port.max is not None and np.any(arr > port.max))
+        ):
+            lo = "-inf" if port.min is None else f"{port.min:g}"
+            hi = "inf" if port.max is None else f"{port.max:g}"
+            raise ParameterError(
+                f"{self._who()}: parameter {port.name!r} = {value!r}{unit} is out of range; expected a value in [{lo}, {hi}]"
+            )
+        return converted
+
+    # ------------------------------------------------------------------ FMI plumbing
+    def _on_log(self, status: int, category: str, message: str) -> None:
+        label = _STATUS[status] if 0 <= status < len(_STATUS) else str(status)
+        line = f"[{label}] {category + ': ' if category else ''}{message}"
+        self.log.append(line)
+        level = _STATUS_LEVEL[status] if 0 <= status < len(_STATUS_LEVEL) else logging.ERROR
+        if level >= self.log_level:
+            logger.log(level, "%s: %s", self._who(), line)
+
+    def _fail(self, function: str, status: int | None, detail: str = "") -> ComponentError:
+        label = _STATUS[status] if status is not None and 0 <= status < len(_STATUS) else "exception"
+        if status is not None and status >= 3:
+            # after Error/Fatal only fmi*FreeInstance is allowed (FMI 2, 4.2.4; FMI 3, 3.2)
+            self._failed = True
+        msg = f"FMU {self.path.name}: {function} failed with status {label}"
+        if detail:
+            msg += f": {detail}"
+        return ComponentError(self._label(), msg, log=list(self.log))
+
+    def _check(self, function: str, status: int) -> None:
+        """Status of a raw FMI call: Warning -> logging warning, worse -> ComponentError."""
+        if status == 1:
+            logger.warning("%s: %s returned Warning%s", self._who(), function, f" ({self.log[-1]})" if self.log else "")
+        elif status != 0:
+            raise self._fail(function, status)
+
+    def _call(self, function: str, fn: Callable[..., Any], *args: Any) -> Any:
+        """Call an fmpy method, turning FMICallException into ComponentError."""
+        from fmpy.fmi1 import FMICallException
+
+        try:
+            return fn(*args)
+        except FMICallException as exc:
+            raise self._fail(function, exc.status) from None
+        except ComponentError:
+            raise
+        except Exception as exc:
+            raise self._fail(function, None, f"{type(exc).__name__}: {exc}") from exc
+
+    def _raw(self, suffix: str) -> Any:
+        fn = self._fn.get(suffix)
+        if fn is None:
+            assert self._binding is not None
+            fn = self._binding.raw(suffix)
+            self._fn[suffix] = fn
+        return fn
+
+    def _require_instance(self, what: str) -> None:
+        if self._binding is None:
+            raise ComponentError(self._label(), f"FMU {self.path.name}: {what} needs setup() first (the FMU is not instantiated)")
+
+    def _fname(self, suffix: str) -> str:
+        return f"fmi{self.fmi_major}{suffix}"
+
+    # ------------------------------------------------------------------ contract
+    def setup(self, start_time: float = 0.0) -> None:
+        from fmpy import extract
+
+        if self._binding is not None:
+            self._free()
+        md = self.model_description
+        self._unzip_dir = extract(str(self.path))
+        weakref.finalize(self, shutil.rmtree, self._unzip_dir, True)
+        binding_cls = _BINDINGS[self.fmi_major][0]
+        binding = binding_cls(md, self._unzip_dir, self.instance_name or md.model_name)
+        self._binding = binding
+        instantiate = "fmi2Instantiate" if self.fmi_major == 2 else "fmi3InstantiateCoSimulation"
+        self._call(instantiate, lambda: binding.instantiate(self._on_log, self))
+        self._handle = binding.handle
+        self._call(self._fname("SetupExperiment"), lambda: binding.setup_experiment(start_time))
+        self._apply_overrides()
+        self._call(self._fname("EnterInitializationMode"), lambda: binding.enter_initialization(start_time))
+        self._step = binding.step_function()
+        self._initialised = False
+        self._failed = False
+
+    def _apply_overrides(self) -> None:
+        if self._overrides:
+            names = list(self._overrides)
+            self.make_setter(names)([self._overrides[n] for n in names])
+
+    def initialise(self) -> None:
+        self._require_instance("initialise")
+        assert self._binding is not None
+        self._call(self._fname("ExitInitializationMode"), self._binding.exit_initialization)
+        self._step_gen += 1
+        self._initialised = True
+
+    def do_step(self, t: float, h: float) -> None:
+        self._step_gen += 1
+        assert self._step is not None, "do_step before setup"
+        status, stop, last = self._step(t, h)
+        if status:
+            self._check(self._fname("DoStep"), status)
+        if stop:
+            raise StopRequested(
+                f"terminated by {self._label()} (FMU {self.path.name} asked to end the run at t = {last:.9g} s)",
+                time=last,
+            )
+
+    def terminate(self) -> None:
+        if self._binding is None:
+            return
+        try:
+            if not self._failed:
+                self._call(self._fname("Terminate"), self._binding.terminate)
+        finally:
+            self._free()
+
+    def _free(self) -> None:
+        binding, self._binding = self._binding, None
+        if binding is None:
+            return
+        try:
+            for st in self._states:
+                try:
+                    binding.free_state(st.handle)
+                except Exception:
+                    pass
+            self._states.clear()
+            binding.free()
+        finally:
+            self._fn.clear()
+            self._handle = None
+            self._step = None
+            if self._unzip_dir is not None:
+                shutil.rmtree(self._unzip_dir, ignore_errors=True)
+                self._unzip_dir = None
+
+    def _require_state_support(self) -> None:
+        if not self.model_description.can_get_and_set_state:
+            raise NotImplementedError(
+                f"{self._who()}: the FMU does not support getFMUstate/setFMUstate (canGetAndSetFMUstate is false)"
+            )
+
+    def get_state(self) -> FMUState:
+        self._require_instance("get_state")
+        self._require_state_support()
+        assert self._binding is not None
+        handle = self._call(self._fname("GetFMUstate"), self._binding.get_state)
+        state = FMUState(self._label(), handle)
+        self._states.append(state)
+        return state
+
+    def set_state(self, state: Any) -> None:
+        self._require_instance("set_state")
+        self._require_state_support()
+        if not isinstance(state, FMUState) or state not in self._states:
+            raise ValueError(f"{self._who()}: set_state needs a state returned by this instance's get_state()")
+        assert self._binding is not None
+        self._step_gen += 1
+        self._call(self._fname("SetFMUstate"), self._binding.set_state, state.handle)
+
+    # ------------------------------------------------------------------ value access
+    def set(self, name: str, value: Any) -> None:
+        port = self._port(name)
+        if port.causality is Causality.OUTPUT:
+            raise KeyError(f"{self._who()}: {name!r} is an output and cannot be set")
+        if port.causality is Causality.PARAMETER:
+            # validated and remembered, so that a later setup (re)applies it and
+            # ``parameters`` reports it; sent to the FMU too if it is instantiated
+            self._set_parameter(name, value)
+            if self._binding is None:
+                return
+            value = self._param_values[name]
+        elif self._binding is None:
+            raise KeyError(f"{self._who()}: {name!r} can only be set after setup (the FMU is not instantiated)")
+        self.make_setter([name])([value])
+
+    def get(self, name: str) -> Any:
+        port = self._port(name)
+        if self._binding is None:
+            if port.causality is Causality.PARAMETER:
+                v = self._param_values[name]
+            else:
+                v = port.start
+            return v.copy() if isinstance(v, np.ndarray) else v
+        return self.make_getter([name])()[0]
+
+    def _plan(self, names: Sequence[str]) -> list[tuple[str, Any, list[int], list[tuple[int, int, int, tuple[int, ...], VarType]]]]:
+        """Group ports by FMI type: (kind, ctype, value refs, [(position, offset, count, shape, type)])."""
+        plan: dict[str, tuple[str, Any, list[int], list[tuple[int, int, int, tuple[int, ...], VarType]]]] = {}
+        offsets: dict[str, int] = {}
+        for pos, name in enumerate(names):
+            if name not in self._vars:
+                self._port(name)  # raises the KeyError with suggestions
+            var = self._vars[name]
+            kind, ctype, vrs, slots = plan.setdefault(var.kind, (var.kind, var.ctype, [], []))
+            off = offsets.get(var.kind, 0)
+            vrs.extend(var.vrs)
+            slots.append((pos, off, var.n_values, var.port.shape, var.port.type))
+            offsets[var.kind] = off + var.n_values
+        return list(plan.values())
+
+    def make_getter(self, names: Sequence[str]) -> Callable[[], list[Any]]:
+        """Batched getter; state outputs are served from a per-step cache once initialised.
+
+        An output whose ModelStructure dependencies are empty depends on no input, so in
+        step mode its value can only change in doStep, setFMUstate or when a parameter is
+        set; every getter of such outputs shares one cache keyed by a counter those calls
+        advance.  The master reads state outputs twice per step (propagation, recording)
+        and this saves the second FMI call.
+        """
+        raw = self._make_raw_getter(names)
+        names = list(names)
+        ports = self._ports
+        if not names or not all(
+            ports[n].causality is Causality.OUTPUT and ports[n].depends_on == () for n in names
+        ):
+            return raw
+        arrays = [n for n in names if ports[n].shape]
+
+        def get_state_outputs() -> list[Any]:
+            if self._initialised and self._cache_gen == self._step_gen:
+                cache = self._state_cache
+                try:
+                    vals = [cache[n] for n in names]
+                except KeyError:
+                    pass
+                else:
+                    if arrays:
+                        vals = [v.copy() if isinstance(v, np.ndarray) else v for v in vals]
+                    return vals
+            vals = raw()
+            if self._initialised:
+                if self._cache_gen != self._step_gen:
+                    self._state_cache = {}
+                    self._cache_gen = self._step_gen
+                self._state_cache.update(zip(names, [v.copy() if isinstance(v, np.ndarray) else v for v in vals]
+                                             if arrays else vals))
+            return vals
+
+        return get_state_outputs
+
+    def _make_raw_getter(self, names: Sequence[str]) -> Callable[[], list[Any]]:
+        self._require_instance("make_getter")
+        names = list(names)
+        plan = self._plan(names)
+        value_args = self._binding.value_args  # type: ignore[union-attr]
+        handle = self._handle
+        fetchers: list[Callable[[list[Any]], None]] = []
+        for kind, ctype, vrs, slots in plan:
+            n_vals = sum(s[2] for s in slots)
+            vr_arr = (ctypes.c_uint * len(vrs))(*vrs)
+            buf = (ctype * n_vals)()
+            fn = self._raw(f"Get{kind}")
+            fname = f"fmi{self.fmi_major}Get{kind}"
+            nvr = len(vrs)
+            args = value_args(handle, vr_arr, nvr, buf, n_vals)
+            scalar_real = all(not s[3] for s in slots) and kind in ("Real", "Float64")
+            if len(plan) == 1 and scalar_real and [s[0] for s in slots] == list(range(len(names))):
+                # the common case: only Real scalars, in order; one C call, one slice copy
+                check = self._check
+
+                def get_reals(fn: Any = fn, args: tuple = args, buf: Any = buf, fname: str = fname) -> list[Any]:
+                    status = fn(*args)
+                    if status:
+                        check(fname, status)
+                    return buf[:]
+
+                return get_reals
+
+            def fetch(out: list[Any], fn: Any = fn, args: tuple = args, buf: Any = buf, fname: str = fname,
+                      slots: list = slots, kind: str = kind) -> None:
+                status = fn(*args)
+                if status:
+                    self._check(fname, status)
+                for pos, off, count, shape, vtype in slots:
+                    if shape:
+                        out[pos] = np.array(buf[off:off + count], dtype=float).reshape(shape)
+                    elif vtype is VarType.BOOLEAN:
+                        out[pos] = bool(buf[off])
+                    elif vtype is VarType.STRING:
+                        raw = buf[off]
+                        out[pos] = raw.decode("utf-8") if raw is not None else ""
+                    else:
+                        out[pos] = buf[off]
+
+            fetchers.append(fetch)
+        n = len(names)
+
+        def get_all() -> list[Any]:
+            out: list[Any] = [None] * n
+            for f in fetchers:
+                f(out)
+            return out
+
+        return get_all
+
+    def make_setter(self, names: Sequence[str]) -> Callable[[Sequence[Any]], None]:
+        """Batched setter: one fmi*Set<Type> call per FMI type."""
+        put = self._make_raw_setter(names)
+        if any(self._port(n).causality is not Causality.INPUT for n in names):
+            # a parameter may change any output, also a state one: drop the state cache
+            def put_and_invalidate(values: Sequence[Any]) -> None:
+                self._step_gen += 1
+                put(values)
+
+            return put_and_invalidate
+        return put
+
+    def _make_raw_setter(self, names: Sequence[str]) -> Callable[[Sequence[Any]], None]:
+        self._require_instance("make_setter")
+        names = list(names)
+        for name in names:
+            if self._port(name).causality is Causality.OUTPUT:
+                raise KeyError(f"{self._who()}: {name!r} is an output and cannot be set")
+        plan = self._plan(names)
+        value_args = self._binding.value_args  # type: ignore[union-attr]
+        handle = self._handle
+        putters: list[Callable[[Sequence[Any]], None]] = []
+        for kind, ctype, vrs, slots in plan:
+            n_vals = sum(s[2] for s in slots)
+            vr_arr = (ctypes.c_uint * len(vrs))(*vrs)
+            buf = (ctype * n_vals)()
+            fn = self._raw(f"Set{kind}")
+            fname = f"fmi{self.fmi_major}Set{kind}"
+            nvr = len(vrs)
+            args = value_args(handle, vr_arr, nvr, buf, n_vals)
+            scalar_real = all(not s[3] for s in slots) and kind in ("Real", "Float64")
+            if len(plan) == 1 and scalar_real and [s[0] for s in slots] == list(range(len(names))):
+                check = self._check
+
+                def set_reals(values: Sequence[Any], fn: Any = fn, args: tuple = args, buf: Any = buf,
+                              fname: str = fname, n: int = n_vals) -> None:
+                    try:
+                        buf[:] = values
+                    except TypeError:
+                        buf[:] = [float(v) for v in values]
+                    status = fn(*args)
+                    if status:
+                        check(fname, status)
+
+                return set_reals
+
+            def put(values: Sequence[Any], fn: Any = fn, args: tuple = args, buf: Any = buf, fname: str = fname,
+                    slots: list = slots, kind: str = kind) -> None:
+                for pos, off, count, shape, vtype in slots:
+                    v = values[pos]
+                    if shape:
+                        arr = np.asarray(v, dtype=float)
+                        if arr.shape != shape:
+                            raise ValueError(f"{self._who()}.{names[pos]}: expected shape {shape}, got {arr.shape}")
+                        buf[off:off + count] = arr.reshape(-1).tolist()
+                        if names[pos] in self._input_cache:
+                            self._input_cache[names[pos]][...] = arr
+                    elif vtype is VarType.STRING:
+                        buf[off] = str(v).encode("utf-8")
+                    elif vtype is VarType.BOOLEAN:
+                        buf[off] = bool(v)
+                    elif vtype is VarType.INTEGER:
+                        buf[off] = int(v)
+                    else:
+                        buf[off] = float(v)
+                status = fn(*args)
+                if status:
+                    self._check(fname, status)
+
+            putters.append(put)
+        if len(putters) == 1:
+            return putters[0]
+
+        def set_all(values: Sequence[Any]) -> None:
+            for p in putters:
+                p(values)
+
+        return set_all
+
+    def make_element_setter(self, name: str, index: int) -> Callable[[Any], None]:
+        """Set one element of an array input (used by the master for ``comp.port[i]`` targets)."""
+        self._require_instance("make_element_setter")
+        var = self._vars[name]
+        if len(var.vrs) > 1:
+            # FMI 2 arrays are flattened scalars: the element has its own value reference
+            if not 0 <= index < len(var.vrs):
+                raise IndexError(f"{self._who()}.{name}: index {index} out of range 0..{len(var.vrs) - 1}")
+            fn = self._raw(f"Set{var.kind}")
+            vr_arr = (ctypes.c_uint * 1)(var.vrs[index])
+            buf = (ctypes.c_double * 1)()
+            handle = self._handle
+
+            def set_el(v: Any) -> None:
+                buf[0] = float(v)
+                status = fn(handle, vr_arr, 1, buf)
+                if status:
+                    self._check(f"fmi2Set{var.kind}", status)
+
+            return set_el
+        # FMI 3 sets an array variable as a whole: keep the last values set and patch one
+        cache = self._input_cache.setdefault(name, np.array(self.get(name), dtype=float))
+        put = self.make_setter([name])
+        flat = cache.reshape(-1)
+
+        def set_el3(v: Any) -> None:
+            flat[index] = float(v)
+            put([cache])
+
+        return set_el3

@@ -1,0 +1,257 @@
+"""The slave inside an exported FMU: one native component behind the FMI calls.
+
+Shipped in every FMU that :func:`cosim.fmi.export.export_fmu` writes (with
+:mod:`cosim.fmi.slave_fmi2` or :mod:`cosim.fmi.slave_fmi3`, which register the variables
+with pythonfmu / pythonfmu3).  It imports only numpy and the component core, which the
+FMU carries.  The FMU's generated entry script subclasses the version's slave and sets
+``SPEC``, the plain-data description of the ports written at export time (see
+:func:`cosim.fmi.export.port_spec`).
+
+Contract towards the component (the call sequence of :mod:`cosim.component`):
+
+* enterInitializationMode: the component is constructed from the FMI parameters
+  (:func:`instantiate`), ``setup(start_time)`` runs and its state is kept as the
+  *set-up snapshot*;
+* initial unknowns follow the inputs: while no step has been taken, reading an output
+  after an input changed (and the first doStep, and exitInitializationMode) restores the
+  set-up snapshot, applies every input and calls ``initialise()`` again.  Static settling
+  is therefore redone whenever an input changes before the first step, as FMI's
+  initialisation semantics ask, and a master that exits initialisation for all FMUs at
+  once (after any number of exchanges) gets the same initial state as the native master;
+* doStep -> ``do_step(t, h)``; terminate -> ``terminate()``;
+* outputs with direct feedthrough: ``evaluate()`` runs before they are read whenever an
+  input was set (or the state advanced) since the last evaluation;
+* getFMUstate / setFMUstate -> ``get_state()`` / ``set_state()`` (not serialisable).
+
+Inputs set by the host are staged and pushed to the component (one setter per port)
+before it evaluates or steps, so a flattened FMI 2 array costs one copy per step, not
+one per element.
+"""
+
+from __future__ import annotations
+
+import importlib
+import sys
+from collections.abc import Callable, Iterable, Sequence
+from typing import Any
+
+import numpy as np
+
+from cosim.component import Component
+
+__all__ = ["SlaveCore", "instantiate", "keep_namespace", "load_class"]
+
+
+#: one reference per slave instance to its entry module's namespace: pythonfmu's loader
+#: releases a reference to that dict each time it looks up the slave class (once per
+#: instance); an entry script that defines no function holds few, and the second instance
+#: of an FMU in one process would find the namespace freed.  The extra ones keep it alive.
+_ENTRY_MODULE_REFS: list[Any] = []
+
+
+def keep_namespace(namespace: dict[str, Any]) -> None:
+    """Hold one more reference to an entry module's namespace (see :data:`_ENTRY_MODULE_REFS`)."""
+    _ENTRY_MODULE_REFS.append(namespace)
+
+
+def load_class(module: str, name: str) -> type[Component]:
+    """The component class ``module:name`` (imported where the FMU runs)."""
+    return getattr(importlib.import_module(module), name)
+
+
+def instantiate(cls: type[Component], params: dict[str, Any]) -> Component:
+    """A component of class ``cls`` with the given parameter values.
+
+    attrs components take them as constructor keywords.  Classes whose parameter names
+    are not Python identifiers (assemblies: ``"pile.pile_length"``) are constructed with
+    their defaults and then given every value through ``set`` (validated there), so the
+    exported values, not the constructor's derived defaults, are the ones used.
+    """
+    if all(name.isidentifier() for name in params):
+        return cls(**params)
+    comp = cls()
+    for name, value in params.items():
+        comp.set(name, value)
+    return comp
+
+
+def _copy(value: Any) -> Any:
+    return value.copy() if isinstance(value, np.ndarray) else value
+
+
+def _same(a: Any, b: Any) -> bool:
+    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        return bool(np.array_equal(a, b))
+    return bool(a == b)
+
+
+class SlaveCore:
+    """Version-independent slave logic; the FMI 2/3 subclasses map value references.
+
+    ``SPEC`` (set by the generated subclass): ``module``, ``cls``, ``description``,
+    ``evaluates`` and ``ports``, a list of dicts with ``name``, ``causality``,
+    ``variability``, ``type``, ``shape``, ``unit``, ``description``, ``start``,
+    ``depends_on``, ``min``, ``max``.
+    """
+
+    SPEC: dict[str, Any] = {}
+
+    def _init_core(self) -> None:
+        entry = sys.modules.get(type(self).__module__)
+        if entry is not None:  # absent while pythonfmu's builder reads the model description
+            keep_namespace(vars(entry))
+        spec = self.SPEC
+        self._cls = load_class(spec["module"], spec["cls"])
+        self._ports = {p["name"]: p for p in spec["ports"]}
+        self._values: dict[str, Any] = {}
+        for p in spec["ports"]:
+            start = p["start"]
+            self._values[p["name"]] = np.array(start, dtype=float).reshape(p["shape"]) if p["shape"] else start
+        self._comp: Component | None = None
+        self._getters: dict[str, Callable[[], list[Any]]] = {}
+        self._setters: dict[str, Callable[[Sequence[Any]], None]] = {}
+        self._pending: set[str] = set()
+        self._snapshot: Any = None
+        self._stepped = False
+        self._settled = False
+        self._dirty = True
+        self._t0 = 0.0
+        self._time = 0.0
+        # value reference -> (port name, flat index; None: scalar, -1: whole array)
+        self._where: list[tuple[str | None, int | None]] = []
+        self._feedthrough: set[int] = set()
+
+    # ------------------------------------------------------------ life cycle
+    def _construct(self) -> None:
+        params = {n: _copy(v) for n, v in self._values.items() if self._ports[n]["causality"] == "parameter"}
+        comp = instantiate(self._cls, params)
+        comp.instance_name = getattr(self, "instance_name", None)
+        comp.setup(self._t0)
+        self._comp = comp
+        names = [n for n, p in self._ports.items() if p["causality"] != "parameter"]
+        self._getters = {n: comp.make_getter([n]) for n in names}
+        self._setters = {n: comp.make_setter([n]) for n in names if self._ports[n]["causality"] == "input"}
+        self._snapshot = comp.get_state()
+        self._stepped = False
+        self._settled = False
+        self._pending = set(self._setters)
+        self._time = self._t0
+
+    def _settle(self) -> None:
+        """Initial unknowns for the current inputs: set-up snapshot, inputs, ``initialise()``."""
+        comp = self._comp
+        assert comp is not None
+        comp.set_state(self._snapshot)
+        self._pending = set(self._setters)
+        self._flush()
+        comp.initialise()
+        self._settled = True
+        self._dirty = True
+
+    def _flush(self) -> None:
+        if self._pending:
+            for name in self._pending:
+                self._setters[name]([_copy(self._values[name])])
+            self._pending.clear()
+
+    def _ready(self) -> None:
+        """Before the component is read or stepped: settled (until the first step) and fed."""
+        if self._comp is None:
+            return
+        if not self._stepped and not self._settled:
+            self._settle()
+        else:
+            self._flush()
+
+    def _enter_initialization(self) -> None:
+        self._construct()
+
+    def _exit_initialization(self) -> None:
+        self._ready()
+
+    def _step(self, t: float, h: float) -> None:
+        self._ready()
+        assert self._comp is not None
+        self._stepped = True
+        self._comp.do_step(t, h)
+        self._time = t + h
+        self._dirty = True
+
+    def _terminate(self) -> None:
+        if self._comp is not None:
+            self._comp.terminate()
+
+    def _get_state(self) -> dict[str, Any]:
+        self._flush()
+        return {
+            "comp": self._comp.get_state() if self._comp is not None else None,
+            "values": {k: _copy(v) for k, v in self._values.items()},
+            "flags": (self._stepped, self._settled, self._time),
+        }
+
+    def _set_state(self, state: dict[str, Any]) -> None:
+        if state["comp"] is not None and self._comp is not None:
+            self._comp.set_state(state["comp"])
+        self._values = {k: _copy(v) for k, v in state["values"].items()}
+        self._stepped, self._settled, self._time = state["flags"]
+        self._pending.clear()
+        self._dirty = True
+
+    # ------------------------------------------------------------ value plumbing
+    def _read(self, vr: int) -> Any:
+        name, idx = self._where[vr]
+        if name is None:
+            return self._time
+        port = self._ports[name]
+        if self._comp is None or port["causality"] in ("parameter", "input"):
+            value = self._values[name]
+        else:
+            value = self._getters[name]()[0]
+        if idx is None:
+            return value
+        if idx == -1:
+            return np.asarray(value, dtype=float).reshape(-1).tolist()
+        return float(np.asarray(value).reshape(-1)[idx])
+
+    def _write(self, vr: int, value: Any) -> None:
+        name, idx = self._where[vr]
+        assert name is not None
+        port = self._ports[name]
+        old = self._values[name]
+        if idx is None:
+            new = value
+        elif idx == -1:
+            new = np.array(value, dtype=float).reshape(port["shape"])
+        else:
+            new = old.copy()
+            new.reshape(-1)[idx] = value
+        if _same(new, old):
+            return
+        self._values[name] = new
+        comp = self._comp
+        if port["causality"] == "parameter":
+            if comp is not None:
+                # a tunable parameter changed after set-up: validated by the component
+                comp.set(name, _copy(new))
+                self._dirty = True
+            return
+        if comp is not None:
+            self._pending.add(name)
+            if not self._stepped:
+                self._settled = False  # initial unknowns follow the inputs
+        self._dirty = True
+
+    def _get(self, vrs: Iterable[int]) -> list[Any]:
+        vrs = list(vrs)
+        if self._comp is not None:
+            self._ready()
+            if self._dirty and self.SPEC["evaluates"] and not self._feedthrough.isdisjoint(vrs):
+                self._comp.evaluate()
+                self._dirty = False
+        read = self._read
+        return [read(vr) for vr in vrs]
+
+    def _set(self, vrs: Iterable[int], values: Iterable[Any]) -> None:
+        write = self._write
+        for vr, v in zip(vrs, values):
+            write(vr, v)
