@@ -105,3 +105,52 @@ def test_assembly_parameters_are_set_by_their_fmi_names(tmp_path: Path) -> None:
     assert comp.parameters["pile.pile_length"] == pytest.approx(length, rel=1e-15)
     with pytest.raises(ValueError, match="pile.pile_lenght"):
         export_fmu(HammerPile, tmp_path / "bad.fmu", 2, {"pile.pile_lenght": 1.0})
+
+
+def _names(port_names: list[str], ports: dict, version: int) -> list[str]:
+    """FMI variable names of ports (FMI 2 flattens arrays to name[i], row-major)."""
+    out = []
+    for n in port_names:
+        shape = ports[n].shape
+        out += [f"{n}[{','.join(map(str, i))}]" for i in np.ndindex(*shape)] if (shape and version == 2) else [n]
+    return out
+
+
+@pytest.mark.parametrize("version", VERSIONS)
+@pytest.mark.parametrize("cls", CLASSES, ids=IDS)
+def test_model_structure_dependencies_are_exact(exported: dict, cls: type, version: int) -> None:
+    """Outputs: the ports' depends_on; initial unknowns: depends_on, or every input for a
+    class whose initialise() reads its inputs (static settling), as fmpy reads them back."""
+    from fmpy import read_model_description
+
+    md = read_model_description(str(exported[IDS[CLASSES.index(cls)], version]))
+    native = cls()
+    ports = native.ports
+    inputs = [n for n, p in ports.items() if p.causality is Causality.INPUT]
+    settles = type(native).initialise is not Component.initialise
+    outputs = [n for n, p in ports.items() if p.causality is Causality.OUTPUT]
+
+    def read(unknowns: list) -> dict[str, list[str] | None]:
+        return {u.variable.name: None if u.dependencies is None else sorted(d.name for d in u.dependencies)
+                for u in unknowns}
+
+    expect_out: dict[str, list[str] | None] = {}
+    expect_init: dict[str, list[str] | None] = {}
+    for n in outputs:
+        dep = ports[n].depends_on
+        init = inputs if settles else dep
+        for flat in _names([n], ports, version):
+            expect_out[flat] = None if dep is None else sorted(_names(list(dep), ports, version))
+            expect_init[flat] = None if init is None else sorted(_names(list(init), ports, version))
+    assert read(md.outputs) == expect_out
+    assert read(md.initialUnknowns) == expect_init
+
+
+def test_two_mass_parts_have_no_initial_algebraic_loop(exported: dict) -> None:
+    # the masses' positions are known at initialisation without any input: a master sorting
+    # initial unknowns finds no loop through the spring (the masses do not settle)
+    from fmpy import read_model_description
+
+    for version in VERSIONS:
+        md = read_model_description(str(exported["oscillator.Mass", version]))
+        assert {u.variable.name: len(u.dependencies) for u in md.initialUnknowns} == {"x": 0, "v": 0}

@@ -71,7 +71,7 @@ from ..ports import Causality, Port, Variability, VarType
 from .slave import instantiate
 from .slave_fmi2 import element_names
 
-__all__ = ["export_fmu", "port_spec", "BUNDLED_COSIM", "BUNDLED_PACKAGES"]
+__all__ = ["export_fmu", "port_spec", "initial_dependencies", "BUNDLED_COSIM", "BUNDLED_PACKAGES"]
 
 _PROJECT_ROOT = Path(__file__).resolve().parent.parent.parent
 
@@ -191,9 +191,37 @@ def _start(p: Port, value: Any) -> Any:
     return {VarType.REAL: float, VarType.INTEGER: int, VarType.BOOLEAN: bool, VarType.STRING: str}[p.type](value)
 
 
+def initial_dependencies(instance: Component) -> dict[str, tuple[str, ...] | None]:
+    """The inputs each output depends on in initialisation mode (FMI's initial unknowns).
+
+    The slave redoes ``initialise()`` whenever an input changes before the first step, so
+    an output depends there on what ``initialise`` reads as well as on its ``depends_on``.
+    A class may say exactly with a class attribute ``initial_depends_on`` (output name ->
+    input names); otherwise a class that does not override ``initialise`` keeps its
+    ``depends_on``, and one that does (static settling, resting on a support) is taken to
+    depend on every input.
+    """
+    ports = instance.ports
+    inputs = tuple(n for n, p in ports.items() if p.causality is Causality.INPUT)
+    declared: dict[str, Any] = dict(getattr(type(instance), "initial_depends_on", {}) or {})
+    settles = type(instance).initialise is not Component.initialise
+    out: dict[str, tuple[str, ...] | None] = {}
+    for name, p in ports.items():
+        if p.causality is not Causality.OUTPUT:
+            continue
+        if name in declared:
+            out[name] = tuple(declared[name])
+        elif settles:
+            out[name] = inputs
+        else:
+            out[name] = p.depends_on
+    return out
+
+
 def port_spec(cls: type, instance: Component) -> dict[str, Any]:
     """The plain-data port table the slave is built from (see :class:`cosim.fmi.slave.SlaveCore`)."""
     values = instance.parameters
+    initial = initial_dependencies(instance)
     out = []
     for name, p in instance.ports.items():
         start = values[name] if p.causality is Causality.PARAMETER else p.start
@@ -208,6 +236,7 @@ def port_spec(cls: type, instance: Component) -> dict[str, Any]:
                 "description": p.description,
                 "start": _start(p, start),
                 "depends_on": None if p.depends_on is None else list(p.depends_on),
+                "initial_depends_on": None if initial.get(name) is None else list(initial[name]),
                 "min": p.min,
                 "max": p.max,
             }
@@ -268,6 +297,36 @@ def _set_real_attrs(el: ET.Element, p: dict[str, Any]) -> None:
             el.set(key, repr(float(p[key])))
 
 
+def _structure(ms: ET.Element, spec: dict[str, Any], fmi_version: int, key: Any) -> None:
+    """Write ModelStructure outputs and initial unknowns with exact dependencies.
+
+    ``key(name)`` is how FMI refers to a variable (FMI 2: 1-based index of the scalar,
+    FMI 3: value reference).  ``None`` dependencies (unknown) leave the attribute out,
+    which FMI reads as "depends on all knowns"; ``()`` writes an empty list.
+    """
+    for child in list(ms):
+        ms.remove(child)
+    ports = {p["name"]: p for p in spec["ports"]}
+    outputs = [p for p in spec["ports"] if p["causality"] == "output"]
+    if not outputs:
+        return
+    flat = _flat if fmi_version == 2 else (lambda p: [p["name"]])
+    groups = (("depends_on", "Outputs", "Output"), ("initial_depends_on", "InitialUnknowns", "InitialUnknown"))
+    for field, fmi2_group, fmi3_tag in groups:
+        parent = ET.SubElement(ms, fmi2_group) if fmi_version == 2 else ms
+        for p in outputs:
+            deps = p[field]
+            for name in flat(p):
+                if fmi_version == 2:
+                    el = ET.SubElement(parent, "Unknown", index=str(key(name)))
+                else:
+                    el = ET.SubElement(parent, fmi3_tag, valueReference=str(key(name)))
+                if deps is not None:
+                    known = [f for d in deps for f in flat(ports[d])]
+                    el.set("dependencies", " ".join(str(key(f)) for f in known))
+                    el.set("dependenciesKind", " ".join("dependent" for _ in known))
+
+
 def _postprocess(built: Path, dest: Path, spec: dict[str, Any], fmi_version: int, cls: type) -> None:
     with zipfile.ZipFile(built) as zin:
         entries = {i.filename: zin.read(i.filename) for i in zin.infolist()}
@@ -284,41 +343,17 @@ def _postprocess(built: Path, dest: Path, spec: dict[str, Any], fmi_version: int
     ports = {p["name"]: p for p in spec["ports"]}
     units = sorted({p["unit"] for p in spec["ports"] if p["unit"] and p["type"] == "Real"})
     mv = root.find("ModelVariables")
-    assert mv is not None
+    ms = root.find("ModelStructure")
+    assert mv is not None and ms is not None
     if fmi_version == 2:
         svs = list(mv.findall("ScalarVariable"))
         index = {sv.get("name"): i + 1 for i, sv in enumerate(svs)}
-        owner = {}
-        for p in spec["ports"]:
-            for fn in _flat(p):
-                owner[fn] = p
+        owner = {fn: p for p in spec["ports"] for fn in _flat(p)}
         for sv in svs:
-            p = owner[sv.get("name")]
             typ = sv.find("Real")
             if typ is not None:
-                _set_real_attrs(typ, p)
-        ms = root.find("ModelStructure")
-        assert ms is not None
-        for child in list(ms):
-            ms.remove(child)
-        outputs = [sv.get("name") for sv in svs if sv.get("causality") == "output"]
-        if outputs:
-            node = ET.SubElement(ms, "Outputs")
-            for name in outputs:
-                u = ET.SubElement(node, "Unknown", index=str(index[name]))
-                deps = owner[name]["depends_on"]
-                if deps is not None:
-                    u.set("dependencies", " ".join(str(index[f]) for d in deps for f in _flat(ports[d])))
-                    u.set("dependenciesKind", " ".join("dependent" for d in deps for _ in _flat(ports[d])))
-            init = ET.SubElement(ms, "InitialUnknowns")
-            for name in sorted(outputs, key=lambda n: index[n]):
-                # no dependencies attribute: may depend on every known (FMI 2, 2.2.8)
-                ET.SubElement(init, "Unknown", index=str(index[name]))
-        if units:
-            ud = ET.Element("UnitDefinitions")
-            for u in units:
-                ET.SubElement(ud, "Unit", name=u)
-            root.insert(list(root).index(cs) + 1, ud)
+                _set_real_attrs(typ, owner[sv.get("name")])
+        _structure(ms, spec, 2, index.__getitem__)
     else:
         vr_of = {}
         for el in mv:
@@ -326,22 +361,15 @@ def _postprocess(built: Path, dest: Path, spec: dict[str, Any], fmi_version: int
             p = ports.get(el.get("name"))
             if p is not None and el.tag == "Float64":
                 _set_real_attrs(el, p)
-        ms = root.find("ModelStructure")
-        assert ms is not None
-        for out in ms.findall("Output"):
-            name = next(n for n, vr in vr_of.items() if vr == out.get("valueReference"))
-            deps = ports[name]["depends_on"]
-            if deps is not None:
-                out.set("dependencies", " ".join(vr_of[d] for d in deps))
-                out.set("dependenciesKind", " ".join("dependent" for _ in deps))
+        _structure(ms, spec, 3, vr_of.__getitem__)
         old = root.find("UnitDefinitions")
         if old is not None:
             root.remove(old)
-        if units:
-            ud = ET.Element("UnitDefinitions")
-            for u in units:
-                ET.SubElement(ud, "Unit", name=u)
-            root.insert(list(root).index(cs) + 1, ud)
+    if units:
+        ud = ET.Element("UnitDefinitions")
+        for u in units:
+            ET.SubElement(ud, "Unit", name=u)
+        root.insert(list(root).index(cs) + 1, ud)
     ET.indent(root)
     buf = io.BytesIO()
     ET.ElementTree(root).write(buf, encoding="UTF-8", xml_declaration=True)
