@@ -118,3 +118,30 @@ def python_host_env() -> dict[str, str]:
     env["PYTHONPATH"] = sysconfig.get_paths()["purelib"]  # numpy, scipy, attrs (no .pth: project not on it)
     env["PYTHONNOUSERSITE"] = "1"
     return env
+
+
+# --------------------------------------------------------------------------- the Stair fixture FMUs
+STAIR_DIR = Path(__file__).parent / "fixtures" / "stair"
+
+
+def build_stair_fmu(dest: Path, version: int) -> Path:
+    """Compile tests/fixtures/stair/stair<version>.c (an FMU that asks to terminate at 9 s)."""
+    import shutil
+    import subprocess
+    import zipfile
+
+    cc = shutil.which("cc") or shutil.which("gcc")
+    if cc is None:
+        raise RuntimeError("no C compiler (cc/gcc) on PATH; the Stair FMU fixture needs one")
+    dest.mkdir(parents=True, exist_ok=True)
+    so = dest / f"Stair{version}.so"
+    cmd = [cc, "-shared", "-fPIC", "-O2", "-Wall", "-Werror=implicit-function-declaration",
+           f"-I{fmi2_headers()}", "-o", str(so), str(STAIR_DIR / f"stair{version}.c"), "-lm"]
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    if proc.returncode != 0:
+        raise RuntimeError(f"compiling the Stair FMU failed:\n{' '.join(cmd)}\n{proc.stderr}")
+    fmu = dest / f"stair_fmi{version}.fmu"
+    with zipfile.ZipFile(fmu, "w", zipfile.ZIP_DEFLATED) as z:
+        z.write(STAIR_DIR / f"md{version}.xml", "modelDescription.xml")
+        z.write(so, "binaries/linux64/Stair.so" if version == 2 else "binaries/x86_64-linux/Stair.so")
+    return fmu
