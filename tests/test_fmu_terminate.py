@@ -83,3 +83,31 @@ def test_request_time_follows_the_parameter(stair: dict, version: int) -> None:
 def test_stop_requested_is_not_a_component_error() -> None:
     # a master that catches ComponentError as a failure must not treat the request as one
     assert not issubclass(StopRequested, ComponentError)
+
+
+def test_unsupported_variables_are_named_not_dropped(stair: dict, tmp_path: Path, caplog: pytest.LogCaptureFixture) -> None:
+    """FMI 3 Binary variables and non-Float arrays are not ports: each is named in a warning
+    and in ``unsupported``; the rest of the FMU works."""
+    import zipfile
+
+    src = stair[3]
+    with zipfile.ZipFile(src) as z:
+        md = z.read("modelDescription.xml").decode()
+    extra = ('<Binary name="blob" valueReference="3" causality="output" variability="discrete" initial="exact">'
+             '<Start value="00"/></Binary>'
+             '<Int32 name="counts" valueReference="4" causality="output" variability="discrete" initial="exact" start="0">'
+             '<Dimension start="3"/></Int32>')
+    md = md.replace("</ModelVariables>", extra + "</ModelVariables>")
+    md = md.replace('<Output valueReference="2" dependencies=""/>',
+                    '<Output valueReference="2" dependencies=""/><Output valueReference="3" dependencies=""/>'
+                    '<Output valueReference="4" dependencies=""/>')
+    path = tmp_path / "stair_extra.fmu"
+    with zipfile.ZipFile(src) as zin, zipfile.ZipFile(path, "w") as zout:
+        for item in zin.infolist():
+            zout.writestr(item, md if item.filename == "modelDescription.xml" else zin.read(item.filename))
+    with caplog.at_level("WARNING", logger="cosim.fmu"):
+        comp = FMUComponent(path)
+    assert set(comp.ports) == {"t_stop", "counter"}
+    assert [u.split(" ")[0] for u in comp.unsupported] == ["blob", "counts"]
+    assert "Binary" in comp.unsupported[0] and "Int32 array" in comp.unsupported[1]
+    assert "'blob'" in caplog.text and "'counts'" in caplog.text

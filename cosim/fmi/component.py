@@ -167,6 +167,8 @@ class FMUComponent(Component):
         self._group = group_arrays
         self._vars: dict[str, _Var] = {}
         self._ports: dict[str, Port] = {}
+        #: variables the FMU has but that are not ports (name, causality and why)
+        self.unsupported: list[str] = []
         self._build_ports()
         self._param_values: dict[str, Any] = {
             n: p.start for n, p in self._ports.items() if p.causality is Causality.PARAMETER
@@ -196,14 +198,17 @@ class FMUComponent(Component):
         groups: dict[tuple[str, str], list[tuple[tuple[int, ...], Variable]]] = {}
         singles: list[Variable] = []
         for v in md.variables:
-            if v.causality not in _CAUSALITY or v.type not in table:
+            if v.causality not in _CAUSALITY:
                 continue
-            if not v2 and v.shape and table[v.type][0] != "Real":
-                # ports may only be Real arrays (cosim.ports): leave this one out, loudly
-                logger.warning(
-                    "FMU %s: %s array variable %r is not supported and is not exposed as a port",
-                    self.path.name, v.type, v.name,
-                )
+            why = None
+            if v.type not in table:
+                why = f"its type {v.type} has no port type"  # Binary, Clock
+            elif not v2 and v.shape and table[v.type][0] != "Real":
+                why = f"ports may only be Real arrays, it is a {v.type} array"
+            if why is not None:
+                # left out, loudly: the master cannot connect or record it
+                self.unsupported.append(f"{v.name} ({v.causality}): {why}")
+                logger.warning("FMU %s: variable %r is not exposed as a port: %s", self.path.name, v.name, why)
                 continue
             m = _ELEMENT_RE.match(v.name) if (self._group and v2) else None
             if m and table[v.type][0] == "Real":
