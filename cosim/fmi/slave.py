@@ -131,7 +131,10 @@ class SlaveCore:
         names = [n for n, p in self._ports.items() if p["causality"] != "parameter"]
         self._getters = {n: comp.make_getter([n]) for n in names}
         self._setters = {n: comp.make_setter([n]) for n in names if self._ports[n]["causality"] == "input"}
-        self._snapshot = comp.get_state()
+        try:
+            self._snapshot = comp.get_state()
+        except NotImplementedError:  # re-settling then constructs the component again
+            self._snapshot = None
         self._stepped = False
         self._settled = False
         self._pending = set(self._setters)
@@ -139,9 +142,15 @@ class SlaveCore:
 
     def _settle(self) -> None:
         """Initial unknowns for the current inputs: set-up snapshot, inputs, ``initialise()``."""
+        if self._snapshot is None:
+            assert self._comp is not None
+            self._comp.terminate()
+            self._construct()
+        else:
+            assert self._comp is not None
+            self._comp.set_state(self._snapshot)
         comp = self._comp
         assert comp is not None
-        comp.set_state(self._snapshot)
         self._pending = set(self._setters)
         self._flush()
         comp.initialise()
