@@ -295,8 +295,11 @@ def _find_system(root: ET.Element) -> ET.Element:
     if system is None:
         raise ParameterError("load_ssp: SystemStructure.ssd has no System element")
     # OMSimulator nests the FMUs in one system below the root system
-    inner = [s for s in _children(_child(system, "Elements") or ET.Element("x"), "System")]
-    if not _children(_child(system, "Elements") or ET.Element("x"), "Component") and len(inner) == 1:
+    elements = _child(system, "Elements")
+    if elements is None:
+        return system
+    inner = _children(elements, "System")
+    if not _children(elements, "Component") and len(inner) == 1:
         return inner[0]
     return system
 
