@@ -164,3 +164,23 @@ def test_units_and_refusals(tmp_path: Path) -> None:
         export_ssp(system, tmp_path / "x.ssp")
     with pytest.raises(FileNotFoundError, match="no SSP file"):
         load_ssp(tmp_path / "missing.ssp")
+
+
+def test_cli_pieces(two_mass_ssp: Path, native: dict, tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    """What `cosim ssp export two_mass -o f.ssp` and `cosim run f.ssp` call."""
+    import argparse
+
+    from cosim.fmi.ssp import register, ssp_scenario
+
+    ap = argparse.ArgumentParser(prog="cosim")
+    register(ap.add_subparsers(dest="command", required=True))
+    out = tmp_path / "cli.ssp"
+    args = ap.parse_args(["ssp", "export", "two_mass", "-o", str(out)])
+    assert args.func(args) == 0
+    assert "exported scenario two_mass as SSP 1.0 (a, spring, b; FMI 2.0)" in capsys.readouterr().out
+    scenario = ssp_scenario(out)
+    assert (scenario.stop_time, scenario.step) == (TWO_MASS.stop_time, TWO_MASS.step)
+    got = scenario.make().run(scenario.stop_time, scenario.step, record=RECORD, progress=False)
+    assert _max_rel(got, native) <= 1e-12
+    with pytest.raises(FileNotFoundError, match="no SSP file"):
+        ssp_scenario(tmp_path / "nope.ssp")

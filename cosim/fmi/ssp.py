@@ -37,7 +37,7 @@ import numpy as np
 from ..errors import ParameterError
 from ..ports import Causality, Port, VarType
 
-__all__ = ["export_ssp", "load_ssp", "read_experiment", "run_ssp", "register", "ssp_command", "si_exponents"]
+__all__ = ["export_ssp", "load_ssp", "read_experiment", "run_ssp", "ssp_scenario", "register", "ssp_command", "si_exponents"]
 
 SSD = "http://ssp-standard.org/SSP1/SystemStructureDescription"
 SSC = "http://ssp-standard.org/SSP1/SystemStructureCommon"
@@ -391,6 +391,27 @@ def run_ssp(path: str | Path, stop_time: float | None = None, step: float | None
         raise ParameterError(f"run_ssp: {Path(path).name} gives no {'stop time' if stop is None else 'step size'}; "
                              "pass stop_time= / step= (cosim run --stop / --step)")
     return load_ssp(path).run(stop, h, **options)
+
+
+def ssp_scenario(path: str | Path, stop_time: float | None = None, step: float | None = None) -> Any:
+    """The SSP as a :class:`~cosim.scenario.Scenario` (for ``cosim run file.ssp``).
+
+    Stop time and step come from the SSP's default experiment unless given; the scenario
+    builds a freshly loaded system each time.
+    """
+    from ..scenario import Scenario
+
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"cosim run: no SSP file {str(path)!r}")
+    exp = read_experiment(path)
+    stop = stop_time if stop_time is not None else exp["stop"]
+    h = step if step is not None else exp["step"]
+    if stop is None or h is None:
+        raise ParameterError(f"{path.name} gives no {'stop time' if stop is None else 'step size'}; "
+                             "pass --stop / --step")
+    return Scenario(name=path.stem, description=f"SSP {path.name}", build=lambda: load_ssp(path),
+                    stop_time=float(stop), step=float(h))
 
 
 # --------------------------------------------------------------------------- CLI
