@@ -1,4 +1,4 @@
-"""A generic FMI 2 co-simulation master on fmpy, knowing nothing of pilecosim.
+"""A generic FMI 2 / FMI 3 co-simulation master on fmpy, knowing nothing of pilecosim.
 
 What other tools do (OMSimulator, libcosim): every FMU is instantiated, initialisation
 mode is entered for all, the connections are exchanged a few times (any order), then
@@ -17,37 +17,43 @@ import numpy as np
 
 
 class GenericMaster:
-    """``fmus``: name -> FMI 2 FMU path; ``connections``: (src, out, dst, in) tuples."""
+    """``fmus``: name -> FMU path (all FMI 2 or all FMI 3); ``connections``: (src, out, dst, in)."""
 
-    def __init__(self, fmus: dict[str, Path], connections: Sequence[tuple[str, str, str, str]],
-                 parameters: dict[str, dict[str, float]] | None = None):
+    def __init__(self, fmus: dict[str, Path], connections: Sequence[tuple[str, str, str, str]]):
         from fmpy import extract, read_model_description
         from fmpy.fmi2 import FMU2Slave
+        from fmpy.fmi3 import FMU3Slave
 
         self.slaves = {}
         self.vr: dict[str, dict[str, int]] = {}
         for name, path in fmus.items():
             md = read_model_description(str(path))
+            self.v3 = md.fmiVersion.startswith("3")
             self.vr[name] = {v.name: v.valueReference for v in md.modelVariables}
-            slave = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(path)),
-                              modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
+            kw = dict(unzipDirectory=extract(str(path)), modelIdentifier=md.coSimulation.modelIdentifier,
+                      instanceName=name)
+            slave = FMU3Slave(guid=md.instantiationToken, **kw) if self.v3 else FMU2Slave(guid=md.guid, **kw)
             slave.instantiate()
-            slave.setupExperiment(startTime=0.0)
-            for p, value in (parameters or {}).get(name, {}).items():
-                slave.setReal([self.vr[name][p]], [value])
+            if not self.v3:
+                slave.setupExperiment(startTime=0.0)
             self.slaves[name] = slave
         self.connections = list(connections)
 
     def get(self, name: str, var: str) -> float:
-        return self.slaves[name].getReal([self.vr[name][var]])[0]
+        slave = self.slaves[name]
+        return (slave.getFloat64 if self.v3 else slave.getReal)([self.vr[name][var]])[0]
+
+    def put(self, name: str, var: str, value: float) -> None:
+        slave = self.slaves[name]
+        (slave.setFloat64 if self.v3 else slave.setReal)([self.vr[name][var]], [value])
 
     def exchange(self, connections: Sequence[tuple[str, str, str, str]] | None = None) -> None:
         for src, out, dst, inp in connections if connections is not None else self.connections:
-            self.slaves[dst].setReal([self.vr[dst][inp]], [self.get(src, out)])
+            self.put(dst, inp, self.get(src, out))
 
     def initialise(self, sweeps: int = 3) -> None:
         for slave in self.slaves.values():
-            slave.enterInitializationMode()
+            slave.enterInitializationMode(**({"startTime": 0.0} if self.v3 else {}))
         for _ in range(sweeps):
             self.exchange()
         for slave in self.slaves.values():
@@ -71,7 +77,7 @@ class GenericMaster:
         for n in range(n_steps + (order is not None)):
             if order is None:
                 for src, out, dst, inp in self.connections:
-                    self.slaves[dst].setReal([self.vr[dst][inp]], [outs[src, out]])
+                    self.put(dst, inp, outs[src, out])
             else:
                 self.exchange(order)
                 rows.append(read())

@@ -1,4 +1,4 @@
-"""The single blow's hammer and pile FMUs under a generic FMI master (fmpy, no pilecosim).
+"""The single blow's hammer and pile FMUs (FMI 2 and 3) under a generic fmpy master.
 
 The master knows nothing of our initialisation order: it enters initialisation for both
 FMUs, exchanges the connections (the hammer's inputs first, the opposite of the native
@@ -35,11 +35,11 @@ ORDERED = [c for c in CONNECTIONS if c[0] == "pile"] + [c for c in CONNECTIONS i
 DURATION = 3e-3  # impact and the peak force (at 1.3 ms)
 
 
-@pytest.fixture(scope="module")
-def fmus(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
-    d = tmp_path_factory.mktemp("single_blow")
+@pytest.fixture(scope="module", params=[2, 3], ids=["fmi2", "fmi3"])
+def fmus(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    d = tmp_path_factory.mktemp(f"single_blow_fmi{request.param}")
     system = build()
-    return {name: export_fmu(system[name], d / f"{name}.fmu", 2) for name in ("hammer", "pile")}
+    return {name: export_fmu(system[name], d / f"{name}.fmu", request.param) for name in ("hammer", "pile")}
 
 
 def _native(h: float) -> dict[str, np.ndarray]:
