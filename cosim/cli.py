@@ -64,7 +64,12 @@ def cmd_run(args: argparse.Namespace) -> int:
     from .errors import ComponentError, CosimError
     from .scenario import Quantity, load_scenario
 
-    scenario = load_scenario(args.scenario)
+    if args.scenario and args.scenario.lower().endswith(".ssp"):
+        from .fmi.ssp import ssp_scenario
+
+        scenario = ssp_scenario(args.scenario, args.stop, args.step)
+    else:
+        scenario = load_scenario(args.scenario)
     comp_params, options = _split_params(args.param or [])
     system = scenario.make(**options)
     for ref, value in comp_params.items():
@@ -262,7 +267,7 @@ def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="cosim", description="pilecosim co-simulation command line")
     sub = ap.add_subparsers(dest="command", required=True)
     r = sub.add_parser("run", help="run a scenario (default: the one its application marks default)")
-    r.add_argument("scenario", nargs="?", default=None, help="registered name (see cosim list) or module:attribute")
+    r.add_argument("scenario", nargs="?", default=None, help="registered name (see cosim list), module:attribute, or an .ssp file")
     r.add_argument("--param", "-p", action="append", metavar="comp.name=value", help="component parameter or scenario option")
     r.add_argument("--stop", type=float, help="stop time [s]")
     r.add_argument("--step", type=float, help="macro step [s]")
@@ -291,6 +296,9 @@ def build_parser() -> argparse.ArgumentParser:
     g.set_defaults(func=cmd_graph)
     ls = sub.add_parser("list", help="list scenarios")
     ls.set_defaults(func=cmd_list)
+    from .fmi.ssp import register as register_ssp
+
+    register_ssp(sub)
     add_plugin_commands(sub)
     return ap
 
