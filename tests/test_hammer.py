@@ -165,11 +165,14 @@ def test_peak_force_converges_under_refinement():
         r, _ = blow(dict(dz=dz), h=h, stop=2.4e-3, k_pile=1e8, record=("hammer.F_head",))
         peaks.append(refined_peak(r.time, r["hammer.F_head"])[0])
     diffs = np.abs(np.diff(peaks))
-    orders = np.log2(diffs[:-1] / diffs[1:])
+    # no closed form: self-convergence, the rate of the successive differences fitted over
+    # the four resolutions (contact switching makes single ratios erratic: 1.7 then 2.9)
+    dzs = 0.25 / 2 ** np.arange(3)
+    order = np.polyfit(np.log(dzs), np.log(diffs), 1)[0]
     print(f"\npeak follower force {np.round(np.array(peaks) / 1e6, 4)} MN for dz = 0.25 .. 0.03125 m; "
-          f"differences {np.round(diffs / 1e3, 1)} kN; observed orders {np.round(orders, 2)}")
+          f"differences {np.round(diffs / 1e3, 1)} kN; fitted order {order:.2f}")
     assert np.all(diffs[1:] < diffs[:-1])
-    assert np.all((orders > 1.0) & (orders < 4.0))
+    assert 1.5 < order < 3.5  # a second-order scheme with non-smooth contacts
     assert diffs[-1] < 1e-3 * peaks[-1]
 
 

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 import scipy.linalg as sla
 import scipy.sparse as sp
+from scipy.integrate import trapezoid
 from scipy.optimize import brentq
 
 from components.pile import Pile
@@ -34,8 +35,32 @@ def gen_eig(M: object, K: object) -> np.ndarray:
 
 
 def roots(f: object, grid: np.ndarray) -> list[float]:
+    """Every sign change of ``f`` on ``grid``, refined by brentq to machine precision."""
     v = np.array([f(x) for x in grid])
-    return [brentq(f, grid[i], grid[i + 1], xtol=1e-12) for i in range(len(grid) - 1) if np.sign(v[i]) != np.sign(v[i + 1])]
+    return [brentq(f, grid[i], grid[i + 1], xtol=1e-13, rtol=4 * np.finfo(float).eps)
+            for i in range(len(grid) - 1) if np.sign(v[i]) != np.sign(v[i + 1])]
+
+
+def converged_roots(f: object, lo: float, hi: float, n: int, per_root: int = 8) -> np.ndarray:
+    """The first ``n`` roots of ``f`` in [lo, hi], checked to be independent of the search grid.
+
+    The roots are bracketed on a grid of ``per_root * n`` intervals and on one twice as fine;
+    both must find the same roots to 1e-11 relative (none missed, none spurious), so the
+    reference is converged to far below any discretisation error it is compared with.
+    """
+    coarse = np.array(roots(f, np.linspace(lo, hi, per_root * n + 1)))
+    fine = np.array(roots(f, np.linspace(lo, hi, 2 * per_root * n + 1)))
+    assert len(coarse) >= n and len(fine) >= n, (len(coarse), len(fine), n)
+    np.testing.assert_allclose(coarse[:n], fine[:n], rtol=1e-11)
+    return fine[:n]
+
+
+def fitted_rate(h: object, err: object) -> np.ndarray:
+    """Least-squares slope of log(err) against log(h), per column of ``err`` (rows: resolutions)."""
+    x = np.log(np.asarray(h, float))
+    y = np.log(np.asarray(err, float))
+    A = np.column_stack([x, np.ones_like(x)])
+    return np.linalg.lstsq(A, y, rcond=None)[0][0]
 
 
 def axial_exact(L1: float, L2: float, A: float, Ip: float, k: float, n: int) -> np.ndarray:
@@ -58,26 +83,59 @@ def axial_exact(L1: float, L2: float, A: float, Ip: float, k: float, n: int) -> 
             t2, c2 = -g * math.sinh(g * L2), math.cosh(g * L2)
         return b1 * math.sin(b1 * L1) * c2 + t2 * math.cos(b1 * L1)
 
-    return np.array(roots(f, np.linspace(1.0, 1700.0, 3400))[:n])
+    return converged_roots(f, 1.0, 1700.0, n, per_root=300)
 
 
-def lateral_exact(sections: list[tuple[float, float, float, float, float]], grid: np.ndarray) -> np.ndarray:
-    """Exact frequencies of a free-free Rayleigh beam made of uniform sections (eq. 4.1-4.3).
+def lateral_exact(sections: list[tuple[float, float, float, float, float]], hi: float, n: int) -> np.ndarray:
+    """First ``n`` frequencies (< ``hi`` rad/s) of a free-free Rayleigh beam of uniform sections.
 
     Each section (L, EI, m, rho I, k) solves EI u'''' + rho I w^2 u'' + (k - m w^2) u = 0
     exactly: the state y = (u, u', M, Q), M = EI u'', Q = EI u''' + rho I w^2 u', obeys
     y' = A y, so y(L) = expm(A L) y(0); y is continuous at joints (eq. 3.12-3.15) and
-    M = Q = 0 at both ends (eq. 3.11, 3.16).  The frequency equation is the 2x2 determinant.
+    M = Q = 0 at both ends (eq. 3.11, 3.16).  The frequency equation is det Y[M, Q] = 0 for
+    the two solutions Y that start with M = Q = 0.  The transfer over a long beam grows
+    like exp(k L), and a plain 2x2 determinant of it loses its digits to cancellation (6e-4
+    at the tenth mode of 55 m); so Y is carried over pieces of at most 1 m and
+    re-orthonormalised (QR) after each, keeping the sign of the dropped triangular factors.
     """
+    s = sections[0][1]  # M and Q scaled by the first EI
 
     def det(w: float) -> float:
-        T = np.eye(4)
+        Y = np.eye(4)[:, :2]
+        sign = 1.0
         for L, EI, m, rI, k in sections:
-            A = np.array([[0, 1, 0, 0], [0, 0, 1 / EI, 0], [0, -rI * w * w, 0, 1], [m * w * w - k, 0, 0, 0]])
-            T = sla.expm(A * L) @ T
-        return float(np.linalg.det(T[2:, :2]))
+            pieces = max(1, math.ceil(L))
+            A = np.array([[0, 1, 0, 0], [0, 0, s / EI, 0], [0, -rI * w * w / s, 0, 1], [(m * w * w - k) / s, 0, 0, 0]])
+            T = sla.expm(A * (L / pieces))
+            for _ in range(pieces):
+                Y, R = np.linalg.qr(T @ Y)
+                sign *= np.sign(R[0, 0] * R[1, 1])
+        return sign * float(np.linalg.det(Y[2:, :]))
 
-    return np.array(roots(det, grid))
+    return converged_roots(det, 0.5, hi, n, per_root=40)
+
+
+def rayleigh_free_free(EI: float, m: float, rI: float, L: float, n: int) -> np.ndarray:
+    """First ``n`` elastic frequencies (rad/s) of a uniform free-free Rayleigh beam, closed form.
+
+    With u = exp(s z), EI s^4 + rho I w^2 s^2 - m w^2 = 0 has the roots s = +-i a, +-b with
+    a^2 - b^2 = rho I w^2 / EI and a^2 b^2 = m w^2 / EI.  M = Q = 0 at both ends gives,
+    divided by cosh(b L) so that it stays well conditioned,
+
+        2 (1 / cosh(bL) - cos(aL)) + ((a/b)^3 - (b/a)^3) sin(aL) tanh(bL) = 0,
+
+    i.e. cos(aL) cosh(bL) = 1 for Euler-Bernoulli (a = b).
+    """
+
+    def f(w: float) -> float:
+        r, q = rI * w * w / EI, m * w * w / EI
+        disc = math.sqrt(r * r + 4 * q)
+        a, b = math.sqrt((r + disc) / 2), math.sqrt((disc - r) / 2)
+        t = a / b
+        return 2 * (1 / math.cosh(b * L) - math.cos(a * L)) + (t**3 - t**-3) * math.sin(a * L) * math.tanh(b * L)
+
+    hi = 1.2 * math.sqrt(EI / m) * ((n + 1) * math.pi / L) ** 2
+    return converged_roots(f, 1.0, hi, n, per_root=40)
 
 
 # ------------------------------------------------------------------------------ item 1
@@ -141,8 +199,7 @@ def test_lateral_frequencies_table_4_2(water_depth: float) -> None:
         (15.0, E * sec.I, RHO * sec.area + madd, RHO * sec.I, 0.0),
         (40.0, E * sec.I, RHO * sec.area, RHO * sec.I, kl),
     ]
-    exact = lateral_exact(sections, np.linspace(0.5, 260.0, 5200))[:7]
-    assert len(exact) == 7
+    exact = lateral_exact(sections, 260.0, 7)
     np.testing.assert_allclose(fdm, exact, rtol=1e-2)
 
 
@@ -184,17 +241,21 @@ def free_rod(dz: float, rotary: bool) -> Pile:
     return built(follower_length=0.0, soil_G=0.0, tip=False, dz=dz, rotary_inertia=rotary, water_depth=0.0)
 
 
+DZ_SERIES = (1.0, 0.5, 0.25, 0.125)  # all divide the 55 m pile
+
+
 def test_free_free_rod_converges_to_n_c_over_2L() -> None:
     c = math.sqrt(E / RHO)
     exact = np.arange(1, 6) * math.pi * c / 55.0
     err = []
-    for dz in (0.5, 0.25):
+    for dz in DZ_SERIES:
         M, _, K = free_rod(dz, False).model.axial_matrices()
         lam = gen_eig(M, K)
         assert abs(lam[0]) < 1e-6 * lam[1]  # rigid-body mode
         err.append(np.abs(np.sqrt(lam[1:6]) / exact - 1))
-    assert np.max(err[0]) < 1e-3
-    np.testing.assert_allclose(err[0] / err[1], 4.0, rtol=0.02)  # second order in dz
+    assert np.max(err[1]) < 1e-3  # dz = 0.5 m
+    # second order in dz: the rate fitted over four resolutions, every mode
+    np.testing.assert_allclose(fitted_rate(DZ_SERIES, err), 2.0, atol=0.02)
 
 
 def test_rayleigh_love_dispersion() -> None:
@@ -203,15 +264,16 @@ def test_rayleigh_love_dispersion() -> None:
     n = np.arange(1, 41)
     k = n * math.pi / 55.0
     cont = np.sqrt(c2 * k**2 / (1 + r2 * k**2))
-    om = {}
-    for dz in (0.5, 0.25):
+    err = []
+    for dz in DZ_SERIES[1:]:
         M, _, K = free_rod(dz, True).model.axial_matrices()
-        om[dz] = np.sqrt(gen_eig(M, K)[1:41])
+        om = np.sqrt(gen_eig(M, K)[1:41])
         s = 4 / dz**2 * np.sin(k * dz / 2) ** 2  # exact discrete dispersion of the scheme
-        np.testing.assert_allclose(om[dz], np.sqrt(c2 * s / (1 + r2 * s)), rtol=1e-9)
-    # second-order convergence to the continuum: Richardson-extrapolated values agree
-    np.testing.assert_allclose((4 * om[0.25] - om[0.5]) / 3, cont, rtol=5e-4)
-    np.testing.assert_allclose(om[0.25][:20], cont[:20], rtol=4e-3)
+        np.testing.assert_allclose(om, np.sqrt(c2 * s / (1 + r2 * s)), rtol=1e-9)
+        err.append(np.abs(om / cont - 1))
+    # second-order convergence to the continuum, rate fitted over three resolutions
+    np.testing.assert_allclose(fitted_rate(DZ_SERIES[1:], err), 2.0, atol=0.05)
+    assert np.max(err[1][:20]) < 4e-3  # dz = 0.25 m, first 20 modes
     # Rayleigh-Love differs from the plain rod by far more than the discretisation error
     assert cont[-1] / (math.sqrt(c2) * k[-1]) < 0.97
 
@@ -219,14 +281,17 @@ def test_rayleigh_love_dispersion() -> None:
 def test_free_free_rayleigh_beam_against_exact_and_dispersion() -> None:
     sec = free_rod(0.5, True).spec().geometry.pile
     EI, m, rI = E * sec.I, RHO * sec.area, RHO * sec.I
-    exact = lateral_exact([(55.0, EI, m, rI, 0.0)], np.linspace(1.0, 1500.0, 3000))[:10]
-    err = {}
-    for dz in (0.5, 0.25):
+    exact = rayleigh_free_free(EI, m, rI, 55.0, 10)
+    # the transfer-matrix solution (used with soil and water) agrees with the closed form
+    np.testing.assert_allclose(lateral_exact([(55.0, EI, m, rI, 0.0)], 1.05 * exact[-1], 10), exact, rtol=1e-9)
+    err = []
+    for dz in DZ_SERIES:
         M, _, K = free_rod(dz, True).model.lateral_matrices()
         fdm = np.sqrt(np.abs(gen_eig(M, K)))[2:12]  # two rigid-body modes first
-        err[dz] = np.abs(fdm / exact - 1)
-    assert np.max(err[0.5]) < 1e-2
-    np.testing.assert_allclose(err[0.5][3:] / err[0.25][3:], 4.0, rtol=0.1)  # second order in dz
+        err.append(np.abs(fdm / exact - 1))
+    assert np.max(err[1]) < 1e-2  # dz = 0.5 m
+    # second order in dz for every one of the ten modes, rate fitted over four resolutions
+    np.testing.assert_allclose(fitted_rate(DZ_SERIES, err), 2.0, atol=0.05)
     # high modes: k_n -> (n + 1/2) pi / L and omega^2 = EI k^4 / (m + rho I k^2)
     n = np.arange(8, 11)
     kk = (n + 0.5) * math.pi / 55.0
@@ -245,8 +310,9 @@ def test_beam_on_winkler_bed_and_euler_bernoulli_free_free() -> None:
     lam_free = gen_eig(M, K)
     lam_bed = sla.eigh(Kbed.toarray(), M.toarray(), eigvals_only=True)
     np.testing.assert_allclose(lam_bed, lam_free + kw / m, rtol=1e-9)  # omega^2 = omega_f^2 + k/(rho A)
-    betaL = np.array([4.730040745, 7.853204624, 10.99560784, 14.13716549])
-    exact = betaL**2 / 55.0**2 * math.sqrt(E * sec.I / m)
+    exact = rayleigh_free_free(E * sec.I, m, 1e-12 * m, 55.0, 4)  # rho I -> 0: cos(bL) cosh(bL) = 1
+    betaL = np.array([4.730040745, 7.853204624, 10.99560784, 14.13716549])  # tabulated roots
+    np.testing.assert_allclose(exact, betaL**2 / 55.0**2 * math.sqrt(E * sec.I / m), rtol=1e-8)
     np.testing.assert_allclose(np.sqrt(lam_free[2:6]), exact, rtol=3e-3)
 
 
@@ -258,17 +324,20 @@ def test_rayleigh_beam_dispersion_of_the_scheme() -> None:
     k = np.array([0.2, 0.5, 1.0, 2.0])
     cont = EI * k**4 / (m + rI * k**2)
     err = []
-    for dz in (0.5, 0.25):
+    for dz in DZ_SERIES[1:]:
         M, _, K = (a.toarray() for a in free_rod(dz, True).model.lateral_matrices())
         r = M.shape[0] // 2
         j = np.arange(-2, 3)
         sym = lambda A: np.real(np.exp(1j * np.outer(k * dz, j)) @ A[r, r + j])  # noqa: E731
         disc = sym(K) / sym(M)
-        theta = k * dz
-        np.testing.assert_allclose(disc, EI * 16 / dz**4 * np.sin(theta / 2) ** 4 / (m + rI * 4 / dz**2 * np.sin(theta / 2) ** 2), rtol=1e-10)
+        sn = np.sin(k * dz / 2)
+        exact_disc = EI * 16 / dz**4 * sn**4 / (m + rI * 4 / dz**2 * sn**2)
+        # the stencil sum cancels down to sin(k dz / 2)^4 of its terms: round-off allowance
+        assert np.all(np.abs(disc / exact_disc - 1) < 100 * np.finfo(float).eps / sn**4)
         err.append(np.abs(disc / cont - 1))
-    assert np.max(err[1]) < 0.1 and np.all(err[1] < err[0])
-    np.testing.assert_allclose(err[0][:2] / err[1][:2], 4.0, rtol=0.02)
+    assert np.max(err[1]) < 0.1 and np.all(np.diff(err, axis=0) < 0)
+    # rate fitted over three resolutions for the wave numbers resolved by all (k dz <= 0.25)
+    np.testing.assert_allclose(fitted_rate(DZ_SERIES[1:], np.array(err)[:, :2]), 2.0, atol=0.02)
 
 
 def test_wave_travel_time_and_impedance() -> None:
@@ -320,7 +389,7 @@ def test_energy_closure(damping: bool) -> None:
     # F_head's work from the recorded head velocity (independent of the bookkeeping)
     t, v = res.time, res["dut.v_head"]
     F = np.array([pulses()["F_head"](x) for x in t])
-    assert np.trapezoid(F * v, t) == pytest.approx(res["dut.W_F_head"][-1], rel=1e-2)
+    assert trapezoid(F * v, t) == pytest.approx(res["dut.W_F_head"][-1], rel=1e-2)
 
 
 # ------------------------------------------------------------------------------ static start, ports
@@ -478,8 +547,13 @@ def test_time_integration_converges_to_the_ode_solution() -> None:
         return np.concatenate([y[n:], Minv @ (f - K @ y[:n] - C @ y[n:])])
 
     ref = solve_ivp(rhs, (0, t_end), np.zeros(2 * n), method="DOP853", rtol=1e-10, atol=1e-14, dense_output=True)
+    # the reference is converged: ten times tighter tolerances move it by far less than the
+    # smallest error measured below
+    tight = solve_ivp(rhs, (0, t_end), np.zeros(2 * n), method="DOP853", rtol=1e-11, atol=1e-15, t_eval=[2e-3, 4e-3, t_end])
+    drift = np.max(np.abs(tight.y[[0, n]] - ref.sol(tight.t)[[0, n]]), axis=1)
+    steps = (2e-5, 1e-5, 5e-6)
     err = []
-    for h in (2e-5, 1e-5):
+    for h in steps:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             res = run_isolated(Pile(**kw), step=h, stop_time=t_end, inputs={"F_head": force},
@@ -487,9 +561,12 @@ def test_time_integration_converges_to_the_ode_solution() -> None:
         y = ref.sol(res.time)
         scale_w, scale_v = np.max(np.abs(y[0])), np.max(np.abs(y[n]))
         err.append((np.max(np.abs(res["dut.w_head"] - y[0])) / scale_w, np.max(np.abs(res["dut.v_head"] - y[n])) / scale_v))
-    (ew1, ev1), (ew2, ev2) = err
-    assert ew1 < 5e-4 and ev1 < 5e-3
-    assert ew1 / ew2 == pytest.approx(4.0, rel=0.25) and ev1 / ev2 == pytest.approx(4.0, rel=0.25)
+        assert drift[0] < 1e-3 * err[-1][0] * scale_w and drift[1] < 1e-3 * err[-1][1] * scale_v
+    err = np.array(err)
+    assert err[0, 0] < 5e-4 and err[0, 1] < 5e-3  # h = 20 us
+    # second order in h for displacement and velocity: rates fitted over three step sizes
+    rates = fitted_rate(steps, err)
+    np.testing.assert_allclose(rates, 2.0, atol=0.1)
 
 
 def test_strain_energy_density_integrates_to_the_rod_strain_energy() -> None:
