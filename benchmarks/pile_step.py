@@ -2,7 +2,7 @@
 
 Three figures, all in microseconds per step:
 
-* ``model``: :meth:`components.pile_model.PileModel.step` alone (axial + both lateral planes,
+* ``model``: :meth:`structural.pile_model.PileModel.step` alone (axial + both lateral planes,
   energies and works included);
 * ``component``: ``Pile.do_step`` (the model step plus publishing every output port);
 * ``master``: a whole ``run_isolated`` with scripted ``F_head`` and ``Q_head_x`` and the head

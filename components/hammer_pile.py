@@ -1,8 +1,8 @@
 """Hammer and pile + soil as ONE component: the monolithic reference of the single blow.
 
 The same building blocks as the co-simulation (:class:`~components.hammer.Hammer` and
-:class:`~components.pile.Pile`, i.e. :class:`~components.hammer.HammerModel` and
-:class:`~components.pile_model.PileModel` behind them), coupled inside one component in
+:class:`~components.pile.Pile`, i.e. :class:`~structural.hammer_model.HammerModel` and
+:class:`~structural.pile_model.PileModel` behind them), coupled inside one component in
 the order the Jacobi master uses: the pile's state outputs at t_n (``w_head``,
 ``v_head``) drive the hammer, whose forces at t_n (``F_head`` depends directly on
 ``w_head``, eq. 3.18) drive the pile; then both advance to t_{n+1}.  No equation is

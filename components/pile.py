@@ -1,42 +1,28 @@
-"""The pile + soil component: a thin port wrapper around :class:`~components.pile_model.PileModel`.
+"""The pile + soil component: a thin port wrapper around :class:`structural.pile_model.PileModel`.
 
-Physics, discretisation, time integration and energy bookkeeping are documented in
-:mod:`components.pile_model` (thesis 3.1, 3.3, 3.4, Appendix B); soil functions in
-:mod:`components.soil`.  This module adds no arithmetic: it maps parameters onto the frozen
-spec records, inputs onto :meth:`PileModel.step` and model state onto outputs, so a
-scenario that assembles hammer and pile as one component from the same blocks reproduces
-a co-simulated run exactly.
+Physics, discretisation, time integration and energy bookkeeping are in
+:mod:`structural.pile_model` (thesis "Structural vibrations induced by pile driving",
+sections 3.1, 3.3, 3.4 and Appendix B) and :mod:`structural.soil`; defaults, errata and
+verification figures in docs/physics.md.  This module adds no arithmetic: it maps
+parameters onto the frozen spec records, inputs onto :meth:`PileModel.step` and model
+state onto outputs, so a component that assembles hammer and pile from the same blocks
+reproduces a co-simulated run exactly.
 
-Conventions (GUIDE.md): z down from the follower top, axial displacement ``w`` down,
-compression positive (a compressive ``F_head`` pushes down and is positive); lateral
-displacements ``u`` along x and y.
-
-Defaults (documented choices)
-    * pile 36 in x 1 in, 55 m; follower 8 m of 36 in x 2 in above the pile head (the 2.5 m
-      inserted into the pile is left out, as in the thesis below eq. 3.11);
-    * soil G = 5.769 MPa, rho_s = 1800 kg/m3, V_s = 56.6 m/s, nu_s = 0.30, linearised at
-      50 Hz; tip: Lysmer disk of the steel annulus' equivalent radius ``sqrt(r_o^2 - r_i^2)``
-      (unplugged; ``tip_plugged`` uses the full outer radius);
-    * water 136 m deep, rho_w = 1025 kg/m3, C_a = 1 plus the internal water (factor 1)
-      as added mass on the part above the mudline, buoyancy as reduced weight;
-    * hammer casing lateral inertia zero until a scenario sets it from the hammer.
+Conventions: z down from the follower top, axial displacement ``w`` down, compression
+positive (a compressive ``F_head`` pushes down and is positive); lateral displacements
+``u`` along x and y.
 
 Initialisation: :meth:`Pile.initialise` solves the static equilibrium ``K w = f`` under the
 current inputs (gravity, ``F_head``, ``Q_head``, ``q_sleeve``; soil springs and tip hold the
 pile) so nothing moves until the blow arrives.  Without soil support (``soil_G = 0``) the
 static problem is singular and the pile starts undeformed at rest instead.
 
-Coupling to the hammer (single-blow scenario)
-    Add the pile before the hammer and connect ``hammer.F_head/Q_head_x/Q_head_y`` to the
-    pile's inputs and ``pile.w_head/v_head`` back to the hammer; the hammer's static
-    ``F_head`` after setup is then what the pile settles under.  The hammer's lateral
-    inertia rides on the follower top as one rigid body: pass
-    ``hammer_lateral_parameters(hammer.lateral_properties())`` as parameters (the weight of
-    that body across an inclined pile is applied here too, so it must not also be in
-    ``Q_head``).  The step must satisfy both components' ``max_step()``; the pile's is
-    1.08e-4 s at dz = 0.5 m.  An assembled hammer + pile component reproduces the
-    co-simulation by calling :meth:`PileModel.step` with the hammer's forces at t_n and
-    coupling through :meth:`PileModel.head_velocity` and ``model.w[0]``.
+Coupling to the hammer: connect ``hammer.F_head/Q_head_x/Q_head_y`` to the pile's inputs
+and ``pile.w_head/v_head`` back to the hammer, with the pile added first (it settles under
+the hammer's static ``F_head``).  The hammer's lateral inertia rides on the follower top as
+one rigid body: pass ``hammer_lateral_parameters(hammer.lateral_properties())`` as
+parameters (the weight of that body across an inclined pile is applied here, so it must
+not also be in ``Q_head``).  The step must satisfy both components' ``max_step()``.
 """
 
 from __future__ import annotations
@@ -50,8 +36,9 @@ from cosim.component import Component, component
 from cosim.errors import ParameterError
 from cosim.ports import finite, in_range, input_port, non_negative, output_port, parameter, positive
 
-from .pile_model import INCH, HammerInertia, PileGeometry, PileModel, PileSpec, TubeSection, WaterSpec
-from .soil import SoilProfile
+from structural.pile_model import HammerInertia, PileGeometry, PileModel, PileSpec, WaterSpec
+from structural.sections import INCH, tube
+from structural.soil import SoilProfile
 
 __all__ = ["Pile", "hammer_lateral_parameters"]
 
@@ -59,7 +46,7 @@ __all__ = ["Pile", "hammer_lateral_parameters"]
 def hammer_lateral_parameters(lateral: Any) -> dict[str, float]:
     """Pile parameters for the hammer's lateral inertia from the hammer's lateral properties.
 
-    ``lateral`` is duck-typed on what ``components.hammer.HammerLateral`` offers:
+    ``lateral`` is duck-typed on what ``structural.hammer_model.HammerLateral`` offers:
     ``total_mass`` (kg), ``centre_of_mass`` (z, m, down from the follower top) and
     ``rotary_inertia(z_ref)`` (kg m2 about a horizontal axis at depth z_ref).  The whole
     hammer (casing, ram, anvil) rides laterally on the follower top as one rigid body.
@@ -213,9 +200,9 @@ class Pile(Component):
             return PileSpec(
                 geometry=PileGeometry(
                     pile_length=self.pile_length,
-                    pile=TubeSection(self.pile_diameter, self.pile_wall),
+                    pile=tube(self.pile_diameter, self.pile_wall, nu=self.nu, name="pile"),
                     follower_length=self.follower_length,
-                    follower=TubeSection(self.follower_diameter, self.follower_wall),
+                    follower=tube(self.follower_diameter, self.follower_wall, nu=self.nu, name="follower"),
                     penetration=self.penetration,
                     dz=self.dz,
                 ),

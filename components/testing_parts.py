@@ -1,7 +1,7 @@
 """Small components used to verify others (not physical models of anything in the thesis).
 
 :class:`DashpotPile`: a semi-infinite pile seen from its head, ``F = Z v`` with
-``Z = E A / c`` (GUIDE.md, closed forms), optionally in parallel with a spring ``k`` to
+``Z = E A / c`` (the impedance of a semi-infinite rod), optionally in parallel with a spring ``k`` to
 ground so that it can carry a static load.  Input ``F_head`` (N, compression positive,
 z down); outputs ``w_head`` (a state) and ``v_head = (F_head - k w_head) / Z`` (direct
 feedthrough).  The head moves by explicit Euler, ``w_{n+1} = w_n + h v_n``, which is

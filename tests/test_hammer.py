@@ -1,4 +1,4 @@
-"""Verification of the hammer component (issue 3; thesis section 3.2, GUIDE.md closed forms).
+"""Verification of the hammer component (thesis section 3.2; closed forms in docs/physics.md).
 
 The pile is replaced by :class:`components.testing_parts.DashpotPile` (a semi-infinite
 pile seen from its head, F = Z v, Z = EA/c; with an optional spring to ground).  Numbers
@@ -118,7 +118,7 @@ RIGID_H = 1e-6
 
 
 def rigid_closed_form(m_ram: float, v0: float, k: float = 1e9, Z: float = Z_PILE) -> tuple[float, float]:
-    """Peak of F'' + (k/Z) F' + (k/M) F = 0, F(0) = 0, F'(0) = k v0 (GUIDE.md)."""
+    """Peak of F'' + (k/Z) F' + (k/M) F = 0, F(0) = 0, F'(0) = k v0 (rigid ram on a spring on a dashpot)."""
     beta = k / (2 * Z)
     wd = math.sqrt(k / m_ram - beta**2)
     ts = math.atan2(wd, beta) / wd
@@ -257,7 +257,7 @@ def test_static_start_nothing_moves_but_the_ram():
     fresh.set("w_head", w_settled)
     fresh.initialise()
     fresh.evaluate()
-    a = fresh.model._a_cache
+    a = fresh.model.acceleration(w_settled)
     assert np.abs(a[m.nR:]).max() < 1e-6  # m/s2, against g = 9.81
     assert np.allclose(a[: m.nR], 9.81, rtol=1e-9)
     assert fresh.contact_anvil_follower and fresh.contact_casing_anvil and not fresh.contact_ram_anvil
@@ -319,13 +319,14 @@ def test_step_is_pure_and_state_roundtrips():
         a.evaluate()  # b is never evaluated
         a.do_step(n * 2e-6, 2e-6)
         b.do_step(n * 2e-6, 2e-6)
-    assert np.array_equal(a.model.y, b.model.y) and np.array_equal(a.model.u, b.model.u)
+    ia, ib = a.model.integrator, b.model.integrator
+    assert np.array_equal(ia.w, ib.w) and np.array_equal(ia.v_half, ib.v_half)
     saved = a.get_state()
     a.do_step(0.0, 2e-6)
-    after = a.model.y.copy()
+    after = ia.w.copy()
     a.set_state(saved)
     a.do_step(0.0, 2e-6)
-    assert np.array_equal(a.model.y, after)
+    assert np.array_equal(ia.w, after)
 
 
 def test_substeps_agree_with_single_steps():

@@ -1,4 +1,4 @@
-"""Pile + soil component: verification items 1-6 of issue 4 (thesis 4.1, GUIDE.md)."""
+"""Pile + soil component: verification against closed forms and the thesis (section 4.1, docs/physics.md)."""
 
 from __future__ import annotations
 
@@ -145,7 +145,7 @@ def axial_case(penetration: float) -> tuple[np.ndarray, np.ndarray, Pile]:
     M, _, K = p.model.axial_matrices()
     fdm = np.sqrt(gen_eig(M, K)[:6])
     sec = p.spec().geometry.pile
-    exact = axial_exact(55.0 - penetration, penetration, sec.area, sec.Ip, p.model.shaft["k_vertical"], 6)
+    exact = axial_exact(55.0 - penetration, penetration, sec.A, sec.Ip, p.model.shaft["k_vertical"], 6)
     assert len(exact) == 6
     return fdm, exact, p
 
@@ -168,7 +168,7 @@ def test_axial_frequencies_at_50m_and_the_thesis_column() -> None:
     np.testing.assert_allclose(fdm[2:], THESIS_FDM_50[2:], rtol=1e-2)
     assert fdm[0] / THESIS_FDM_50[0] == pytest.approx(0.923, abs=0.003)
     sec = p.spec().geometry.pile
-    stiffer = axial_exact(5.0, 50.0, sec.area, sec.Ip, 1.17 * p.model.shaft["k_vertical"], 6)
+    stiffer = axial_exact(5.0, 50.0, sec.A, sec.Ip, 1.17 * p.model.shaft["k_vertical"], 6)
     np.testing.assert_allclose(stiffer, THESIS_FDM_50, rtol=3e-3)
 
 
@@ -177,7 +177,7 @@ def test_fdm_rows_are_the_thesis_dummy_node_scheme() -> None:
     p = built(follower_length=0.0, tip=False, soil_G=0.0)
     M, _, K = (a.toarray() for a in p.model.axial_matrices())
     sec = p.spec().geometry.pile
-    A, Ip, dz = sec.area, sec.Ip, 0.5
+    A, Ip, dz = sec.A, sec.Ip, 0.5
     assert M[0, 0] / (dz / 2) == pytest.approx(RHO * (A + NU**2 * Ip * 2 / dz**2))
     assert M[0, 1] / (dz / 2) == pytest.approx(-RHO * NU**2 * Ip * 2 / dz**2)
     assert K[0, 0] / (dz / 2) == pytest.approx(2 * E * A / dz**2)
@@ -196,8 +196,8 @@ def test_lateral_frequencies_table_4_2(water_depth: float) -> None:
     madd = p.model.added_mass[1] / 0.5
     kl = p.model.shaft["k_lateral"]
     sections = [
-        (15.0, E * sec.I, RHO * sec.area + madd, RHO * sec.I, 0.0),
-        (40.0, E * sec.I, RHO * sec.area, RHO * sec.I, kl),
+        (15.0, E * sec.Iy, RHO * sec.A + madd, RHO * sec.Iy, 0.0),
+        (40.0, E * sec.Iy, RHO * sec.A, RHO * sec.Iy, kl),
     ]
     exact = lateral_exact(sections, 260.0, 7)
     np.testing.assert_allclose(fdm, exact, rtol=1e-2)
@@ -260,7 +260,7 @@ def test_free_free_rod_converges_to_n_c_over_2L() -> None:
 
 def test_rayleigh_love_dispersion() -> None:
     sec = free_rod(0.5, True).spec().geometry.pile
-    c2, r2 = E / RHO, NU**2 * sec.Ip / sec.area
+    c2, r2 = E / RHO, NU**2 * sec.Ip / sec.A
     n = np.arange(1, 41)
     k = n * math.pi / 55.0
     cont = np.sqrt(c2 * k**2 / (1 + r2 * k**2))
@@ -280,7 +280,7 @@ def test_rayleigh_love_dispersion() -> None:
 
 def test_free_free_rayleigh_beam_against_exact_and_dispersion() -> None:
     sec = free_rod(0.5, True).spec().geometry.pile
-    EI, m, rI = E * sec.I, RHO * sec.area, RHO * sec.I
+    EI, m, rI = E * sec.Iy, RHO * sec.A, RHO * sec.Iy
     exact = rayleigh_free_free(EI, m, rI, 55.0, 10)
     # the transfer-matrix solution (used with soil and water) agrees with the closed form
     np.testing.assert_allclose(lateral_exact([(55.0, EI, m, rI, 0.0)], 1.05 * exact[-1], 10), exact, rtol=1e-9)
@@ -303,16 +303,16 @@ def test_free_free_rayleigh_beam_against_exact_and_dispersion() -> None:
 def test_beam_on_winkler_bed_and_euler_bernoulli_free_free() -> None:
     p = free_rod(0.5, False)  # Euler-Bernoulli
     sec = p.spec().geometry.pile
-    m = RHO * sec.area
+    m = RHO * sec.A
     M, _, K = p.model.lateral_matrices()
     kw = 2.4e7
     Kbed = K + kw * sp.diags(p.model.cell)
     lam_free = gen_eig(M, K)
     lam_bed = sla.eigh(Kbed.toarray(), M.toarray(), eigvals_only=True)
     np.testing.assert_allclose(lam_bed, lam_free + kw / m, rtol=1e-9)  # omega^2 = omega_f^2 + k/(rho A)
-    exact = rayleigh_free_free(E * sec.I, m, 1e-12 * m, 55.0, 4)  # rho I -> 0: cos(bL) cosh(bL) = 1
+    exact = rayleigh_free_free(E * sec.Iy, m, 1e-12 * m, 55.0, 4)  # rho I -> 0: cos(bL) cosh(bL) = 1
     betaL = np.array([4.730040745, 7.853204624, 10.99560784, 14.13716549])  # tabulated roots
-    np.testing.assert_allclose(exact, betaL**2 / 55.0**2 * math.sqrt(E * sec.I / m), rtol=1e-8)
+    np.testing.assert_allclose(exact, betaL**2 / 55.0**2 * math.sqrt(E * sec.Iy / m), rtol=1e-8)
     np.testing.assert_allclose(np.sqrt(lam_free[2:6]), exact, rtol=3e-3)
 
 
@@ -320,7 +320,7 @@ def test_rayleigh_beam_dispersion_of_the_scheme() -> None:
     # plane wave exp(i k z) on interior rows: the symbols of K and M give the discrete
     # dispersion, which converges (second order) to omega^2 = EI k^4 / (m + rho I k^2)
     sec = free_rod(0.5, True).spec().geometry.pile
-    EI, m, rI = E * sec.I, RHO * sec.area, RHO * sec.I
+    EI, m, rI = E * sec.Iy, RHO * sec.A, RHO * sec.Iy
     k = np.array([0.2, 0.5, 1.0, 2.0])
     cont = EI * k**4 / (m + rI * k**2)
     err = []
@@ -354,7 +354,7 @@ def test_wave_travel_time_and_impedance() -> None:
     assert (tpk[2] - tpk[0]) == pytest.approx(30.0 / c, rel=5e-3)
     assert Ng[:, 1].max() == pytest.approx(F0, rel=1e-2)
     sec = p.spec().geometry.pile
-    Z = E * sec.area / c
+    Z = E * sec.A / c
     assert res["dut.v_head"].max() == pytest.approx(F0 / Z, rel=1e-2)  # v = F / Z before reflections
 
 

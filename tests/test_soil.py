@@ -1,4 +1,4 @@
-"""Novak shaft impedances and the tip disk (thesis 3.3, GUIDE.md items 1, 6-8)."""
+"""Novak shaft impedances and the tip disk (thesis 3.3; the errata are in docs/physics.md)."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from scipy import special
 
-from components.soil import (
+from structural.soil import (
     SoilProfile,
     dimensionless_frequency,
     novak_lateral,
@@ -22,7 +22,7 @@ A0 = np.array([0.05, 0.1, 0.3, 0.5, 1.0, 2.0, 2.5, 5.0, 10.0])
 
 
 def test_lateral_matches_novaks_published_values() -> None:
-    # GUIDE item 7: Novak, Nogami and Aboul-Ella (1978) at a0 = 1, nu = 0.4
+    # Novak, Nogami and Aboul-Ella (1978), published values at a0 = 1, nu = 0.4
     s1, s2 = novak_lateral(1.0, 0.4)
     assert s1 == pytest.approx(4.1, abs=0.05)
     assert s2 == pytest.approx(10.6, abs=0.1)
@@ -85,10 +85,10 @@ def test_tip_disk_lysmer() -> None:
 
 def test_soil_profile_defaults_consistent_and_checks() -> None:
     s = SoilProfile()
-    assert s.G == pytest.approx(s.rho * s.V_s**2, rel=1e-3)  # GUIDE item 1: 5.769 MPa, not 5,769 Pa
+    assert s.G == pytest.approx(s.rho * s.V_s**2, rel=1e-3)  # 5.769 MPa, not the nomenclature's 5,769 Pa
     with pytest.raises(ValueError, match="inconsistent"):
         SoilProfile(G=5769.0)
-    with pytest.raises(ValueError, match=r"SoilProfile: parameter 'G' = -1.0 is invalid; expected a finite value >= 0"):
+    with pytest.raises(ValueError, match=r"SoilProfile.G = -1.0: expected a finite number >= 0"):
         SoilProfile(G=-1.0)
     with pytest.raises(ValueError, match="nu"):
         SoilProfile(nu=0.5)

@@ -1,18 +1,19 @@
 """Soil reactions on a pile: Novak's plane-strain shaft impedances and the tip disk.
 
-Thesis section 3.3 (eq. 3.49-3.59) with the corrections of ``shared/reference/GUIDE.md``:
+Thesis "Structural vibrations induced by pile driving", section 3.3 (eq. 3.49-3.59), with
+the corrections listed (and argued) in docs/physics.md:
 
-* dimensionless frequency ``a0 = r0 * omega / V_s`` (GUIDE item 6);
+* dimensionless frequency ``a0 = r0 * omega / V_s``;
 * vertical shaft reaction per metre ``q = G (S_w1 + i S_w2) w`` (eq. 3.54) with Novak's
   ``S_w1``, ``S_w2`` (eq. 3.55-3.56), linearised at one frequency:
   spring ``k = G S_w1(a0)`` and dashpot ``c = G S_w2(a0) / omega`` (eq. 3.57-3.58);
-* lateral shaft reaction per metre ``q = G (S_u1 + i S_u2) u`` (eq. 3.49); eq. 3.50 has typos
-  (GUIDE item 7), so the plane-strain solution of Novak, Nogami and Aboul-Ella (1978) in
+* lateral shaft reaction per metre ``q = G (S_u1 + i S_u2) u`` (eq. 3.49); eq. 3.50 has
+  misprints, so the plane-strain solution of Novak, Nogami and Aboul-Ella (1978) in
   modified Bessel functions is used instead; spring ``k = G S_u1``, dashpot
   ``c = G S_u2 / omega`` (eq. 3.51-3.52);
 * pile tip as a rigid massless disk on an elastic half-space, Lysmer's analog
-  ``k = 4 G r0 / (1 - nu)``, ``c = 3.4 r0^2 sqrt(G rho_s) / (1 - nu)`` (eq. 3.59 corrected,
-  GUIDE item 8).
+  ``k = 4 G r0 / (1 - nu)``, ``c = 3.4 r0^2 sqrt(G rho_s) / (1 - nu)`` (eq. 3.59 with the
+  radius, not the diameter).
 
 Time convention: harmonic motion ``exp(i omega t)``; outgoing waves are
 ``H^(2)(omega r / V)`` or equivalently ``K_n(i omega r / V)``.  All functions are plain and
@@ -28,7 +29,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 from scipy import special
 
-from cosim.ports import in_range, non_negative, positive
+from .checks import SpecError, in_range, non_negative, positive
 
 __all__ = [
     "dimensionless_frequency",
@@ -42,7 +43,7 @@ __all__ = [
 
 
 def dimensionless_frequency(r0: float, omega: ArrayLike, V_s: float) -> np.ndarray:
-    """``a0 = r0 omega / V_s`` (GUIDE item 6; eq. 3.50's ``r0 omega sqrt(rho_s/G)`` is the same)."""
+    """``a0 = r0 omega / V_s`` (eq. 3.50's ``r0 omega sqrt(rho_s/G)`` is the same)."""
     return np.asarray(r0 * np.asarray(omega, float) / V_s)
 
 
@@ -74,7 +75,7 @@ def novak_lateral(a0: ArrayLike, nu: float) -> tuple[np.ndarray, np.ndarray]:
                       / [c0 K0(c0) K1(b0) + b0 K1(c0) K0(b0) + c0 b0 K0(c0) K0(b0)] * (-1)
 
     ``S_u1 = Re S_u`` (stiffness), ``S_u2 = Im S_u`` (radiation damping).  At ``a0 = 1``,
-    ``nu = 0.4`` this gives 4.11 and 10.65, Novak's published values (GUIDE item 7).
+    ``nu = 0.4`` this gives 4.11 and 10.65, Novak's published values.
     Replaces eq. 3.50, whose Hankel form has typos.  ``0 <= nu < 0.5``, ``a0 > 0``.
     """
     a = np.asarray(a0, float)
@@ -96,7 +97,7 @@ def novak_lateral(a0: ArrayLike, nu: float) -> tuple[np.ndarray, np.ndarray]:
 def shaft_vertical(G: float, r0: float, V_s: float, frequency: float) -> tuple[float, float]:
     """Vertical shaft spring (N/m per m) and dashpot (N s/m per m) at ``frequency`` (Hz).
 
-    ``k = G S_w1(a0)``, ``c = G S_w2(a0) / omega`` (eq. 3.57-3.58, GUIDE item 6).
+    ``k = G S_w1(a0)``, ``c = G S_w2(a0) / omega`` (eq. 3.57-3.58).
     """
     omega = 2.0 * math.pi * frequency
     s1, s2 = novak_vertical(dimensionless_frequency(r0, omega, V_s))
@@ -106,7 +107,7 @@ def shaft_vertical(G: float, r0: float, V_s: float, frequency: float) -> tuple[f
 def shaft_lateral(G: float, nu: float, r0: float, V_s: float, frequency: float) -> tuple[float, float]:
     """Lateral shaft spring (N/m per m) and dashpot (N s/m per m) at ``frequency`` (Hz).
 
-    ``k = G S_u1(a0)``, ``c = G S_u2(a0) / omega`` (eq. 3.51-3.52 with GUIDE item 7).
+    ``k = G S_u1(a0)``, ``c = G S_u2(a0) / omega`` (eq. 3.51-3.52, Novak's form of S_u).
     """
     omega = 2.0 * math.pi * frequency
     s1, s2 = novak_lateral(dimensionless_frequency(r0, omega, V_s), nu)
@@ -117,7 +118,7 @@ def tip_disk(G: float, rho_s: float, nu: float, r0: float) -> tuple[float, float
     """Pile tip as a rigid disk of radius ``r0`` on a half-space: Lysmer's analog.
 
     ``k = 4 G r0 / (1 - nu)`` (N/m), ``c = 3.4 r0^2 sqrt(G rho_s) / (1 - nu)`` (N s/m)
-    (eq. 3.59 as corrected by GUIDE item 8; the thesis's ``4 G D`` uses the diameter).
+    (eq. 3.59 with the radius; the thesis's ``4 G D`` uses the diameter).
     """
     return 4.0 * G * r0 / (1.0 - nu), 3.4 * r0 * r0 * math.sqrt(G * rho_s) / (1.0 - nu)
 
@@ -128,7 +129,7 @@ class SoilProfile:
 
     ``G`` = 0 means no soil (free pile).  When ``G > 0`` the record insists that
     ``G = rho V_s^2`` to within ``rel_tol`` (the thesis's nomenclature has G wrong by 1e3,
-    GUIDE item 1), so a mistyped modulus is caught rather than simulated.
+    see docs/physics.md), so a mistyped modulus is caught rather than simulated.
     """
 
     G: float = attrs.field(default=5.769e6, validator=non_negative)
@@ -142,7 +143,7 @@ class SoilProfile:
         if self.G > 0:
             g_from_vs = self.rho * self.V_s**2
             if abs(g_from_vs - self.G) > self.rel_tol * self.G:
-                raise ValueError(
+                raise SpecError(
                     f"SoilProfile: G = {self.G!r} Pa is inconsistent with rho V_s^2 = {self.rho!r} * "
                     f"{self.V_s!r}^2 = {g_from_vs:.6g} Pa (tolerance {self.rel_tol:.0%}); "
                     f"use G = {g_from_vs:.6g} Pa or V_s = {math.sqrt(self.G / self.rho):.6g} m/s"

@@ -1,0 +1,426 @@
+"""Hydraulic hammer: ram, casing and anvil, the physics without ports.
+
+Thesis "Structural vibrations induced by pile driving", section 3.2 (eq. 3.17-3.27) and
+Appendix B.1; defaults, errata and verification figures in docs/physics.md.
+
+* Ram (three sections R1-R3) and casing (H1 upper casing, H2 hammer sleeve) are
+  Rayleigh-Love rods (eq. 3.17, :mod:`structural.rods`); ``rigid_ram`` makes the ram one
+  rigid mass.
+* The anvil is a lumped mass on three non-tension springs (eq. 3.18, 3.20, 3.24), z down,
+  compression positive::
+
+      P_RA = k_A (w_R3 - w_A)   if > 0   ram on anvil
+      F    = k_A (w_A - w_F0)   if > 0   anvil on follower (F_head)
+      P_H  = k_H (w_H1 - w_A)   if > 0   casing shoulder on anvil
+
+* Blow (eq. 3.25-3.27): the ram starts undeformed, touching the anvil, at
+  ``v0 = sqrt(2 E_blow / m_ram)``; everything else at rest in static equilibrium, the
+  casing hanging on its shoulder spring on the anvil on the follower.
+* Second impact: by default the ram is caught once it has left the anvil (contact open
+  after having closed, ram momentum slower than the anvil); ``second_impact`` lets it
+  bounce.
+* Lateral excitation (eq. 3.10): ``Q = F_head sin(alpha)`` at the follower top in the
+  direction ``azimuth``, during the first blow only (until the anvil-follower contact
+  first opens after the ram has struck).
+
+Time integration: :class:`structural.integrators.CentralDifference` (undamped here) with
+the contact forces at t_n as loads; ``substeps`` internal steps per macro step with the
+follower top extrapolated linearly, ``w_F0(t_n + s) = w_head + s v_head``.  The stable
+step is :func:`~structural.integrators.stable_step` with every contact closed and the
+follower top held (the stiffest configuration).  Monitoring at t_n uses the velocity
+``v_{n-1/2} + h/2 a_n``; ``W_follower`` is the trapezoidal work of F_head over the
+communication points, so ``E_kin + E_strain + E_pot + W_follower`` is conserved.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import attrs
+import numpy as np
+import scipy.sparse as sp
+
+from .checks import SpecError
+from .integrators import CentralDifference, stable_step
+from .rods import Rod, RodSection, mesh_rod
+from .sections import Material, Section, solid_circle, tube
+
+__all__ = ["HammerSpec", "HammerModel", "CasingSection", "PointMass", "HammerLateral"]
+
+
+@attrs.frozen
+class HammerSpec:
+    """Everything :class:`HammerModel` needs (SI units; angles in radians)."""
+
+    A_R: tuple[float, float, float]
+    L_R: tuple[float, float, float]
+    L_H: tuple[float, float]
+    D_H: tuple[float, float]
+    t_H: tuple[float, float]
+    m_anvil: float
+    k_A: float
+    k_H: float
+    E: float
+    rho: float
+    nu: float
+    g: float
+    E_blow: float
+    alpha: float
+    azimuth: float
+    dz: float
+    substeps: int = 1
+    second_impact: bool = False
+    rigid_ram: bool = False
+    anvil_height: float = 0.2
+    label: str = "hammer"
+
+
+@attrs.frozen
+class CasingSection:
+    """A prismatic casing section positioned for the pile's lateral beam; z down from the follower top."""
+
+    name: str
+    z_top: float
+    z_bottom: float
+    section: Section
+    material: Material
+
+    @property
+    def length(self) -> float:
+        return self.z_bottom - self.z_top
+
+    @property
+    def mass(self) -> float:
+        return self.material.rho * self.section.A * self.length
+
+    @property
+    def EI(self) -> float:
+        return self.material.E * self.section.Iy
+
+    @property
+    def rotary_inertia_per_length(self) -> float:
+        """rho I (kg m): the Rayleigh rotary inertia per unit length (eq. 3.28)."""
+        return self.material.rho * self.section.Iy
+
+
+@attrs.frozen
+class PointMass:
+    """A mass attached laterally to the casing (ram sections, anvil; eq. 3.34-3.37)."""
+
+    name: str
+    z: float
+    mass: float
+
+
+@attrs.frozen
+class HammerLateral:
+    """Lateral properties of the hammer for the pile's beam (section 3.2.2).
+
+    ``sections``: the casing (H1, and H2 split at the follower top into H2a above and H2b
+    overlapping the follower); ``point_masses``: ram sections and anvil at their centres.
+    """
+
+    sections: tuple[CasingSection, ...]
+    point_masses: tuple[PointMass, ...]
+
+    @property
+    def casing_mass(self) -> float:
+        return sum(s.mass for s in self.sections)
+
+    @property
+    def total_mass(self) -> float:
+        return self.casing_mass + sum(p.mass for p in self.point_masses)
+
+    @property
+    def centre_of_mass(self) -> float:
+        mz = sum(s.mass * 0.5 * (s.z_top + s.z_bottom) for s in self.sections)
+        mz += sum(p.mass * p.z for p in self.point_masses)
+        return mz / self.total_mass
+
+    def rotary_inertia(self, z_ref: float = 0.0) -> float:
+        """Mass moment of inertia (kg m2) about a horizontal axis at depth ``z_ref``:
+        each section's length (rho A L^3 / 12), cross-section (rho I L) and parallel-axis terms."""
+        j = 0.0
+        for s in self.sections:
+            zc = 0.5 * (s.z_top + s.z_bottom)
+            j += s.mass * (s.length**2 / 12.0 + (zc - z_ref) ** 2) + s.rotary_inertia_per_length * s.length
+        for p in self.point_masses:
+            j += p.mass * (p.z - z_ref) ** 2
+        return j
+
+
+class HammerModel:
+    """State and stepping of the hammer.
+
+    Call order: ``HammerModel(spec)`` -> ``initialise(w_head)`` -> repeat
+    { ``evaluate(w_head)`` (optional: the outputs at t_n), ``step(h, w_head, v_head)`` }.
+    ``force(w_head)`` is F_head at the current state.  ``step`` is a pure function of
+    (state, w_head, v_head, h).  Invalid specs and steps raise
+    :class:`~structural.checks.SpecError` naming ``spec.label``.
+    """
+
+    def __init__(self, spec: HammerSpec):
+        self.spec = s = spec
+        for i, (D, t) in enumerate(zip(s.D_H, s.t_H), start=1):
+            if not t < D / 2.0:
+                raise SpecError(
+                    f"{s.label}: parameter 't_H{i}' = {t!r} m is invalid for D_H{i} = {D!r} m; "
+                    f"expected a wall thickness below D_H{i}/2 = {D / 2:g} m"
+                )
+        try:
+            self.material = mat = Material(E=s.E, nu=s.nu, rho=s.rho)
+        except SpecError as exc:
+            raise SpecError(f"{s.label}: {exc}") from exc
+        self.ram_sections = tuple(
+            RodSection(f"R{i + 1}", L, solid_circle(A, nu=s.nu, name=f"R{i + 1}"), mat)
+            for i, (A, L) in enumerate(zip(s.A_R, s.L_R))
+        )
+        self.casing_sections = tuple(
+            RodSection(f"H{i + 1}", L, tube(D, t, nu=s.nu, name=f"H{i + 1}"), mat)
+            for i, (L, D, t) in enumerate(zip(s.L_H, s.D_H, s.t_H))
+        )
+        self.m_ram = sum(r.mass for r in self.ram_sections)
+        self.m_casing = sum(c.mass for c in self.casing_sections)
+        self.m_anvil = s.m_anvil
+        self.v0 = math.sqrt(2.0 * s.E_blow / self.m_ram)  # eq. 3.25
+        self.F_static = (s.m_anvil + self.m_casing) * s.g  # casing on anvil on follower
+
+        if s.rigid_ram:
+            self.ram: Rod | None = None
+            M_R, K_R = sp.csr_matrix([[self.m_ram]]), sp.csr_matrix((1, 1))
+            fg_R = np.array([self.m_ram * s.g])
+        else:
+            self.ram = mesh_rod(self.ram_sections, s.dz)
+            M_R, K_R, fg_R = self.ram.M, self.ram.K, self.ram.gravity_load(s.g)
+        self.casing = mesh_rod(self.casing_sections, s.dz)
+        nR, nC = M_R.shape[0], self.casing.n
+        n = nR + nC + 1
+        self.n, self.nR, self.nC = n, nR, nC
+        self.iR = nR - 1  # ram bottom (R3 end)
+        self.iS = nR + self.casing.mesh.section_nodes[0][1]  # casing shoulder H1/H2
+        self.iA = n - 1  # anvil
+        # small and block diagonal: dense matrices are the fastest here
+        self.M = sp.block_diag([M_R, self.casing.M, sp.csr_matrix([[s.m_anvil]])]).toarray()
+        self.K = sp.block_diag([K_R, self.casing.K, sp.csr_matrix((1, 1))]).toarray()
+        self.f_g = np.concatenate([fg_R, self.casing.gravity_load(s.g), [s.m_anvil * s.g]])
+        self.m_row = np.asarray(M_R.sum(axis=0)).ravel()  # ram momentum = m_row @ v_ram
+
+        K_closed = self.K.copy()
+        for i, j, k in ((self.iR, self.iA, s.k_A), (self.iS, self.iA, s.k_H)):
+            K_closed[i, i] += k
+            K_closed[j, j] += k
+            K_closed[i, j] -= k
+            K_closed[j, i] -= k
+        K_closed[self.iA, self.iA] += s.k_A
+        self.h_stable = stable_step(self.M, K_closed)  # per internal step
+
+        self.integrator = CentralDifference(self.M, self.K, None, energies=False)
+        self._sin_a = math.sin(s.alpha)
+        self._cos_az = math.cos(s.azimuth)
+        self._sin_az = math.sin(s.azimuth)
+        self.initialise(0.0)
+
+    # ------------------------------------------------------------------ state
+    def initialise(self, w_head: float) -> None:
+        """Static equilibrium on a follower top at ``w_head`` (eq. 3.27); ram at v0 (eq. 3.26)."""
+        s = self.spec
+        nR, nC = self.nR, self.nC
+        z_a = w_head + self.F_static / s.k_A
+        # casing resting on its shoulder spring: (K_C + k_H e e^T) w = f_g + k_H z_a e
+        K_C = self.K[nR : nR + nC, nR : nR + nC].copy()
+        e = self.iS - nR
+        K_C[e, e] += s.k_H
+        rhs = self.f_g[nR : nR + nC].copy()
+        rhs[e] += s.k_H * z_a
+        w0 = np.empty(self.n)
+        w0[:nR] = z_a
+        w0[nR : nR + nC] = np.linalg.solve(K_C, rhs)
+        w0[self.iA] = z_a
+        self.w_init = w0.copy()
+        self.v0_vec = np.zeros(self.n)
+        self.v0_vec[:nR] = self.v0
+        self.integrator.reset(w0, v0=self.v0_vec)
+        self.ram_made = False
+        self.ram_released = False
+        self.blow_over = False
+        self.W = 0.0
+        self.F_prev: float | None = None
+        self.wh_prev = 0.0
+        self.E_pot0 = float(self.f_g @ self.w_init)
+        self.evaluate(w_head)
+        self.E_strain0 = self.E_strain
+        self.E_ram_kin0 = self.E_ram_kin
+
+    @property
+    def w(self) -> np.ndarray:
+        """Nodal displacements (ram, casing, anvil), z down."""
+        return self.integrator.w
+
+    def get_state(self) -> dict[str, Any]:
+        return {"integrator": self.integrator.get_state(), "ram_made": self.ram_made,
+                "ram_released": self.ram_released, "blow_over": self.blow_over, "W": self.W,
+                "F_prev": self.F_prev, "wh_prev": self.wh_prev}
+
+    def set_state(self, st: dict[str, Any]) -> None:
+        self.integrator.set_state(st["integrator"])
+        for k in ("ram_made", "ram_released", "blow_over", "W", "F_prev", "wh_prev"):
+            setattr(self, k, st[k])
+
+    # ------------------------------------------------------------------ forces
+    def _contacts(self, w_f: float) -> tuple[float, float, float, float, float]:
+        """(P_RA, P_H, F, d_RA, d_AF) at the current displacements, follower top at ``w_f``;
+        d are the spring compressions (may be negative)."""
+        w = self.integrator.w
+        s = self.spec
+        w_a = w[self.iA]
+        d_ra = w[self.iR] - w_a
+        p_ra = s.k_A * d_ra if (d_ra > 0.0 and not self.ram_released) else 0.0
+        d_sh = w[self.iS] - w_a
+        p_sh = s.k_H * d_sh if d_sh > 0.0 else 0.0
+        d_af = w_a - w_f
+        f = s.k_A * d_af if d_af > 0.0 else 0.0
+        return p_ra, p_sh, f, d_ra, d_af
+
+    def _loads(self, p_ra: float, p_sh: float, f: float) -> np.ndarray:
+        r = self.f_g.copy()
+        r[self.iR] -= p_ra
+        r[self.iS] -= p_sh
+        r[self.iA] += p_ra + p_sh - f
+        return r
+
+    def force(self, w_head: float) -> float:
+        """F_head: force of the anvil on the follower top (N, compression positive)."""
+        d = self.integrator.w[self.iA] - w_head
+        return self.spec.k_A * d if d > 0.0 else 0.0
+
+    def acceleration(self, w_head: float) -> np.ndarray:
+        """Nodal accelerations (m/s2) at the current state with the follower top at ``w_head``."""
+        p_ra, p_sh, f, _, _ = self._contacts(w_head)
+        return self.integrator.acceleration(self._loads(p_ra, p_sh, f))
+
+    def _update_flags(self, d_ra: float, d_af: float) -> None:
+        if d_ra > 0.0:
+            self.ram_made = True
+        elif self.ram_made and not self.ram_released and not self.spec.second_impact:
+            # The ram has left the anvil when the contact is open *and* the ram as a whole
+            # moves slower than the anvil (section 4.3); the velocity test keeps a momentary
+            # opening of the end node (ringing on coarse meshes while the ram still drives
+            # the anvil) from ending the blow.
+            integ = self.integrator
+            if integ.steps > 0:
+                v = integ.v_half
+                if float(self.m_row @ v[: self.nR]) <= self.m_ram * v[self.iA]:
+                    self.ram_released = True
+        if self.ram_made and d_af <= 0.0:
+            self.blow_over = True  # end of the first blow: shear uncoupled from F_head
+
+    # ------------------------------------------------------------------ monitoring
+    def evaluate(self, w_head: float) -> None:
+        """Outputs at the current communication point for follower top ``w_head``."""
+        s = self.spec
+        p_ra, p_sh, f, _, _ = self._contacts(w_head)
+        self.F_head = f
+        q = f * self._sin_a if not self.blow_over else 0.0
+        self.Q = q
+        self.Q_x = q * self._cos_az
+        self.Q_y = q * self._sin_az
+        self.contact_af = f > 0.0
+        integ = self.integrator
+        v = integ.velocity(self._loads(p_ra, p_sh, f))  # v_{n-1/2} + h/2 a_n
+        Mv = self.M @ v
+        nR = self.nR
+        w = integ.w
+        self.E_ram_kin = 0.5 * float(v[:nR] @ Mv[:nR])
+        self.E_kin = 0.5 * float(v @ Mv)
+        self.v_ram = float(self.m_row @ v[:nR]) / self.m_ram
+        self.E_strain = 0.5 * float(w @ integ.Kw) + 0.5 * (p_ra * p_ra / s.k_A + f * f / s.k_A + p_sh * p_sh / s.k_H)
+        self.E_pot = self.E_pot0 - float(self.f_g @ w)
+        if self.F_prev is None:
+            self.W_follower = self.W
+        else:
+            self.W_follower = self.W + 0.5 * (self.F_prev + f) * (w_head - self.wh_prev)
+
+    @property
+    def w_anvil(self) -> float:
+        return float(self.integrator.w[self.iA])
+
+    @property
+    def d_ram_anvil(self) -> float:
+        """Ram bottom minus anvil displacement (m): > 0 compresses the ram-anvil spring."""
+        w = self.integrator.w
+        return float(w[self.iR] - w[self.iA])
+
+    @property
+    def d_casing_anvil(self) -> float:
+        """Casing shoulder minus anvil displacement (m): > 0 compresses the shoulder spring."""
+        w = self.integrator.w
+        return float(w[self.iS] - w[self.iA])
+
+    @property
+    def contact_ra(self) -> bool:
+        return bool(self.d_ram_anvil > 0.0 and not self.ram_released)
+
+    @property
+    def contact_sh(self) -> bool:
+        return bool(self.d_casing_anvil > 0.0)
+
+    # ------------------------------------------------------------------ stepping
+    def max_step(self) -> float:
+        return self.spec.substeps * self.h_stable
+
+    def step(self, h: float, w_head: float, v_head: float) -> None:
+        """Advance t_n -> t_n + h with the follower top at ``w_head + s v_head`` (s in [0, h))."""
+        n_sub = self.spec.substeps
+        dl = h / n_sub
+        if not dl <= self.h_stable * (1.0 + 1e-12):  # tolerance: h = max_step() passes
+            raise SpecError(
+                f"{self.spec.label}: step h = {h!r} s ({n_sub} internal step(s) of {dl:.6g} s) is above the "
+                f"stable limit {self.h_stable:.6g} s per internal step for dz = {self.spec.dz:g} m, "
+                f"k_A = {self.spec.k_A:g} N/m, m_anvil = {self.spec.m_anvil:g} kg; use h <= "
+                f"{self.max_step():.6g} s or more substeps"
+            )
+        integ = self.integrator
+        p_ra, p_sh, f, d_ra, d_af = self._contacts(w_head)
+        # work on the follower up to t_n (trapezoidal rule over communication points)
+        if self.F_prev is not None:
+            self.W += 0.5 * (self.F_prev + f) * (w_head - self.wh_prev)
+        self.F_prev = f
+        self.wh_prev = w_head
+        self._update_flags(d_ra, d_af)
+        integ.step(dl, self._loads(p_ra, p_sh, f))
+        for j in range(1, n_sub):
+            p_ra, p_sh, f, d_ra, d_af = self._contacts(w_head + (j * dl) * v_head)
+            self._update_flags(d_ra, d_af)
+            integ.step(dl, self._loads(p_ra, p_sh, f))
+
+    # ------------------------------------------------------------------ lateral
+    def lateral(self) -> HammerLateral:
+        """Casing sections and attached masses for the pile's lateral beam (section 3.2.2)."""
+        s = self.spec
+        L1, L2 = s.L_H
+        ha = s.anvil_height
+        if not ha < L2:
+            raise SpecError(
+                f"{s.label}: parameter 'anvil_height' = {ha!r} m is invalid; expected a value below "
+                f"L_H2 = {L2!r} m (the sleeve H2 must reach past the anvil onto the follower)"
+            )
+        z_shoulder = -ha  # the anvil sits between the shoulder and the follower top
+        z_top = z_shoulder - L1
+        z_bot = z_shoulder + L2
+        secs = []
+        for name, zt, zb, sec in (
+            ("H1", z_top, z_shoulder, self.casing_sections[0].section),
+            ("H2a", z_shoulder, 0.0, self.casing_sections[1].section),
+            ("H2b", 0.0, z_bot, self.casing_sections[1].section),
+        ):
+            if zb - zt > 0.0:
+                secs.append(CasingSection(name, zt, zb, sec, self.material))
+        pts = []
+        z = z_shoulder  # ram bottom at the shoulder (z_H1 ~ z_R3, section 3.2.2)
+        for r in reversed(self.ram_sections):
+            pts.append(PointMass(r.name, z - 0.5 * r.length, r.mass))
+            z -= r.length
+        pts.reverse()
+        pts.append(PointMass("anvil", -0.5 * ha, s.m_anvil))
+        return HammerLateral(tuple(secs), tuple(pts))

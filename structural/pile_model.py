@@ -1,0 +1,426 @@
+"""Follower + pile + soil as finite-difference rods and beams: the physics, without ports.
+
+Thesis "Structural vibrations induced by pile driving", sections 3.1 (eq. 3.1-3.16), 3.3
+(eq. 3.49-3.59), 3.4 (eq. 3.60-3.63) and Appendix B; the errata and modelling decisions
+(soil modulus, added mass, Novak's lateral form, tip radius, follower) are in
+docs/physics.md, with the verification figures.
+
+Grid
+    Nodes ``z_n = n dz``, ``n = 0 .. N``, z down from the follower top (node 0).  The
+    follower occupies ``0 <= z <= L_F`` and the pile ``L_F <= z <= L_F + L_P``; both lengths
+    must be whole multiples of ``dz`` so the rigid joint (eq. 3.4-3.5, 3.12-3.15) sits on a
+    node.  The mudline is at ``z_m = L_F + L_P - penetration``; it need not be on a node.
+
+Axial: a Rayleigh-Love rod (:mod:`structural.rods`, eq. 3.1-3.6, B.7-B.27) plus
+    * shaft soil: spring/dashpot per metre (eq. 3.57-3.58) times the length of the node's cell
+      ``[z_n - dz/2, z_n + dz/2]`` below the mudline; tip disk (eq. 3.59) on the last node;
+    * loads: ``F_head`` on node 0 (positive down = compression), gravity along the axis
+      ``(rho A - rho_w A [submerged]) g cos(inclination)`` per metre (buoyancy as reduced
+      weight; eq. 3.1's ``rho A g``).
+
+Lateral, each horizontal plane: a Rayleigh beam (:mod:`structural.beams`, eq. 3.7-3.16) plus
+    * added mass on the part in water: ``C_a rho_w pi D^2/4`` outside plus
+      ``f_int rho_w pi D_i^2/4`` of entrained internal water, per metre;
+    * shaft soil springs/dashpots of Novak, Nogami and Aboul-Ella (eq. 3.49, 3.51-3.52);
+    * the hammer as one rigid body riding on the follower top, its centre of gravity ``e``
+      above node 0, moving with ``u_0 - e theta_0``, ``theta_0 = (u_1 - u_0)/dz``: it adds
+      ``m (a a^T)`` and ``J/dz^2 (g g^T)`` to the mass matrix;
+    * loads: ``Q_head`` on node 0 (eq. 3.10), sleeve forces on the sleeve nodes, and with an
+      inclination the lateral component of the (buoyant) weight, hammer weight included.
+    Axial-lateral coupling (P-delta) is not modelled, as in the thesis.
+
+Time integration: :class:`structural.integrators.CentralDifference`, one instance for the
+axial rod and one for both lateral planes at once (state ``(N+1, 2)``); the energy outputs
+are its discrete energies and works, so their closure is testable.  Start: static
+equilibrium or undeformed, at rest; velocities at t_n are the state-only second-order
+estimate, so displacement and velocity are outputs that depend on no input.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import attrs
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from .beams import rayleigh_beam_matrices
+from .checks import SpecError, finite, non_negative, positive
+from .integrators import CentralDifference, stable_step
+from .mesh1d import lump, lump_window, overlap, uniform_mesh
+from .rods import rod_matrices
+from .sections import INCH, Section, tube
+from .soil import SoilProfile
+
+__all__ = [
+    "PileGeometry",
+    "WaterSpec",
+    "HammerInertia",
+    "PileSpec",
+    "PileModel",
+    "sleeve_node_indices",
+]
+
+@attrs.frozen
+class PileGeometry:
+    """Follower on top of the pile, the penetration and the grid step ``dz`` (all m)."""
+
+    pile_length: float = attrs.field(default=55.0, validator=positive)
+    pile: Section = tube(36 * INCH, 1 * INCH, nu=0.29, name="pile")
+    follower_length: float = attrs.field(default=8.0, validator=non_negative)
+    follower: Section = tube(36 * INCH, 2 * INCH, nu=0.29, name="follower")
+    penetration: float = attrs.field(default=40.0, validator=finite)
+    dz: float = attrs.field(default=0.5, validator=positive)
+
+    def __attrs_post_init__(self) -> None:
+        if not (0.0 < self.penetration < self.pile_length):
+            raise SpecError(
+                f"PileGeometry: penetration = {self.penetration!r} m is invalid; expected "
+                f"0 < penetration < pile_length = {self.pile_length!r} m"
+            )
+        for name, length in (("pile_length", self.pile_length), ("follower_length", self.follower_length)):
+            n = length / self.dz
+            if abs(n - round(n)) > 1e-9 * max(1.0, n):
+                raise SpecError(
+                    f"PileGeometry: {name} = {length!r} m is not a whole number of dz = {self.dz!r} m "
+                    f"({n:.6g} cells); the follower/pile joint must sit on a node: choose dz dividing both lengths"
+                )
+
+    @property
+    def n_follower(self) -> int:
+        return round(self.follower_length / self.dz)
+
+    @property
+    def n_elements(self) -> int:
+        return self.n_follower + round(self.pile_length / self.dz)
+
+    @property
+    def total_length(self) -> float:
+        return self.follower_length + self.pile_length
+
+    @property
+    def z_mudline(self) -> float:
+        return self.total_length - self.penetration
+
+    @property
+    def z_nodes(self) -> np.ndarray:
+        return np.arange(self.n_elements + 1) * self.dz
+
+
+@attrs.frozen
+class WaterSpec:
+    """Still water around the pile above the mudline (added mass: docs/physics.md)."""
+
+    depth: float = attrs.field(default=136.0, validator=non_negative)
+    rho: float = attrs.field(default=1025.0, validator=non_negative)
+    C_a: float = attrs.field(default=1.0, validator=non_negative)
+    internal_factor: float = attrs.field(default=1.0, validator=non_negative)
+    buoyancy: bool = True
+
+
+@attrs.frozen
+class HammerInertia:
+    """Rigid hammer casing on the follower top, for the lateral motion only."""
+
+    mass: float = attrs.field(default=0.0, validator=non_negative)
+    inertia: float = attrs.field(default=0.0, validator=non_negative)  # about its CoG, horizontal axis
+    cog_height: float = attrs.field(default=0.0, validator=finite)  # CoG above the follower top (< 0: below)
+
+
+@attrs.frozen
+class PileSpec:
+    """Everything :class:`PileModel` needs."""
+
+    geometry: PileGeometry = PileGeometry()
+    soil: SoilProfile = SoilProfile()
+    water: WaterSpec = WaterSpec()
+    hammer: HammerInertia = HammerInertia()
+    E: float = attrs.field(default=2.1e11, validator=positive)
+    rho: float = attrs.field(default=7800.0, validator=positive)
+    nu: float = attrs.field(default=0.29, validator=non_negative)
+    g: float = attrs.field(default=9.81, validator=non_negative)
+    inclination_deg: float = attrs.field(default=0.0, validator=finite)
+    azimuth_deg: float = attrs.field(default=0.0, validator=finite)
+    rotary_inertia: bool = True
+    shaft_damping: bool = True
+    tip: bool = True
+    tip_plugged: bool = False
+    sleeve_height: float = attrs.field(default=1.5, validator=positive)
+    sleeve_top_above_mudline: float = attrs.field(default=3.0, validator=finite)
+    gauge_depths: tuple[float, ...] = attrs.field(default=(1.0, 10.0, 20.0), converter=lambda v: tuple(float(x) for x in np.ravel(v)))
+
+    def __attrs_post_init__(self) -> None:
+        if not (0.0 <= self.inclination_deg < 90.0):
+            raise SpecError(f"PileSpec: inclination_deg = {self.inclination_deg!r} is invalid; expected 0 <= value < 90")
+        for d in self.gauge_depths:
+            if not (0.0 <= d < self.geometry.pile_length):
+                raise SpecError(
+                    f"PileSpec: gauge depth {d!r} m is invalid; expected 0 <= depth < pile_length = "
+                    f"{self.geometry.pile_length!r} m (measured down from the pile head)"
+                )
+        sleeve_node_indices(self)  # raises if the sleeve holds no node
+
+
+def sleeve_node_indices(spec: PileSpec) -> np.ndarray:
+    """Indices of the nodes inside the sleeve (top ``sleeve_top_above_mudline`` above the mudline)."""
+    geo = spec.geometry
+    z = geo.z_nodes
+    top = geo.z_mudline - spec.sleeve_top_above_mudline
+    bottom = top + spec.sleeve_height
+    tol = 1e-9 * geo.dz
+    idx = np.nonzero((z >= top - tol) & (z <= bottom + tol))[0]
+    if idx.size == 0:
+        raise SpecError(
+            f"PileSpec: the sleeve z in [{top:g}, {bottom:g}] m holds no pile node (nodes 0 .. {z[-1]:g} m, "
+            f"dz = {geo.dz:g} m); check penetration, sleeve_top_above_mudline and sleeve_height"
+        )
+    return idx
+
+
+class PileModel:
+    """State and stepping of the follower + pile + soil.
+
+    Axial state: ``w`` (N+1,); lateral state: ``u`` (N+1, 2) for the x and y planes (same
+    matrices).  :meth:`step` advances by ``h`` with loads at ``t_n``.  ``energies=False``
+    skips the energy and work bookkeeping (the motion is the same; the energy attributes
+    then stay at their start values).
+    """
+
+    def __init__(self, spec: PileSpec, energies: bool = True):
+        self.spec = spec
+        geo = spec.geometry
+        self.dz = dz = geo.dz
+        n_pile = geo.n_elements - geo.n_follower
+        self.mesh = mesh = uniform_mesh([geo.n_follower, n_pile], dz)
+        self.z = mesh.z
+        n = self.n_nodes = mesh.n_nodes
+        self.i_pile_head = geo.n_follower
+        idx = sleeve_node_indices(spec)
+        self.sleeve_index = idx
+        # consecutive by construction: a slice indexes faster than an index array
+        self.sleeve_nodes = slice(int(idx[0]), int(idx[-1]) + 1)
+        per = mesh.per_element
+        A_e = per([geo.follower.A, geo.pile.A])
+        I_e = per([geo.follower.Iy, geo.pile.Iy])
+        Ip_e = per([geo.follower.Ip, geo.pile.Ip])
+        ro_e = per([geo.follower.outer_diameter / 2, geo.pile.outer_diameter / 2])
+        ri_e = per([geo.follower.inner_diameter / 2, geo.pile.inner_diameter / 2])
+        self.EA_e = spec.E * A_e
+        rho, E = spec.rho, spec.E
+
+        # tributary cells of the nodes and the parts of them in soil / in water
+        lo = np.maximum(self.z - dz / 2, 0.0)
+        hi = np.minimum(self.z + dz / 2, geo.total_length)
+        self.cell = hi - lo
+        z_m = geo.z_mudline
+        self.in_soil = overlap(lo, hi, z_m, geo.total_length)
+        z_surface = z_m - spec.water.depth
+        self.in_water = overlap(lo, hi, z_surface, z_m)
+
+        m_ax = lump(mesh, rho * A_e)
+        self.steel_mass = m_ax
+        rl = spec.nu**2 if spec.rotary_inertia else 0.0
+        M_ax, K_ax = rod_matrices(mesh, self.EA_e, rho * A_e, rho * rl * Ip_e)
+
+        # soil: shaft per metre at the pile's outer radius; tip on the last node
+        r_out = geo.pile.outer_diameter / 2
+        r_in = geo.pile.inner_diameter / 2
+        k_v, c_v = spec.soil.vertical(r_out)
+        k_l, c_l = spec.soil.lateral(r_out)
+        if not spec.shaft_damping:
+            c_v = c_l = 0.0
+        self.shaft = {"k_vertical": k_v, "c_vertical": c_v, "k_lateral": k_l, "c_lateral": c_l}
+        k_ax_diag = k_v * self.in_soil
+        c_ax_diag = c_v * self.in_soil
+        r_tip = r_out if spec.tip_plugged else math.sqrt(r_out**2 - r_in**2)
+        self.tip = (0.0, 0.0)
+        if spec.tip:
+            k_t, c_t = spec.soil.tip(r_tip)
+            if not spec.shaft_damping:
+                c_t = 0.0
+            self.tip = (k_t, c_t)
+            k_ax_diag[-1] += k_t
+            c_ax_diag[-1] += c_t
+        self.K_ax_structure = K_ax
+        self.K_ax = (K_ax + sp.diags(k_ax_diag)).tocsr()
+        self.M_ax = M_ax
+        self.c_ax = c_ax_diag
+
+        # lateral
+        water = spec.water
+        m_water_e = water.rho * math.pi * (water.C_a * ro_e**2 + water.internal_factor * ri_e**2)
+        self.added_mass = lump_window(mesh, m_water_e, z_surface, z_m)
+        ri = 1.0 if spec.rotary_inertia else 0.0
+        M_lat, K_lat = rayleigh_beam_matrices(mesh, E * I_e, rho * A_e, rho * ri * I_e, nodal_mass=self.added_mass)
+        ham = spec.hammer
+        if ham.mass > 0 or ham.inertia > 0:
+            a = np.zeros(n)
+            e = ham.cog_height
+            a[0], a[1] = 1.0 + e / dz, -e / dz
+            gvec = np.zeros(n)
+            gvec[0], gvec[1] = -1.0 / dz, 1.0 / dz
+            block = ham.mass * np.outer(a[:2], a[:2]) + ham.inertia * np.outer(gvec[:2], gvec[:2])
+            M_lat = (M_lat + sp.csr_matrix((block.ravel(), ([0, 0, 1, 1], [0, 1, 0, 1])), shape=(n, n))).tocsr()
+            self._hammer_a = a
+        else:
+            self._hammer_a = None
+        self.K_lat_structure = K_lat
+        self.K_lat = (K_lat + sp.diags(k_l * self.in_soil)).tocsr()
+        self.M_lat = M_lat
+        self.c_lat = c_l * self.in_soil
+
+        # gravity (buoyant weight) along and across the axis
+        inc = math.radians(spec.inclination_deg)
+        az = math.radians(spec.azimuth_deg)
+        buoy = water.rho * lump_window(mesh, A_e, z_surface, z_m) if water.buoyancy else 0.0
+        weight = (m_ax - buoy) * spec.g
+        self.f_grav_ax = weight * math.cos(inc)
+        lat = weight * math.sin(inc)
+        f_lat = np.zeros((n, 2))
+        f_lat[:, 0] = lat * math.cos(az)
+        f_lat[:, 1] = lat * math.sin(az)
+        if self._hammer_a is not None and ham.mass > 0:
+            w_h = ham.mass * spec.g * math.sin(inc)
+            f_lat[:, 0] += w_h * math.cos(az) * self._hammer_a
+            f_lat[:, 1] += w_h * math.sin(az) * self._hammer_a
+        self.f_grav_lat = f_lat
+
+        self.axial_supported = bool(np.any(k_ax_diag > 0))
+        self.lateral_supported = bool(k_l > 0 and np.count_nonzero(self.in_soil) >= 2)
+        self.energies = energies
+        self.axial = CentralDifference(self.M_ax, self.K_ax, self.c_ax, energies=energies)
+        self.lateral = CentralDifference(self.M_lat, self.K_lat, self.c_lat, shape=(n, 2), energies=energies)
+        self._max_step: float | None = None
+        self.reset()
+
+    # ------------------------------------------------------------------ matrices
+    def axial_matrices(self) -> tuple[sp.csr_matrix, sp.csr_matrix, sp.csr_matrix]:
+        """``(M, C, K)`` of the axial motion, exactly those the integrator uses."""
+        return self.M_ax, sp.diags(self.c_ax).tocsr(), self.K_ax
+
+    def lateral_matrices(self) -> tuple[sp.csr_matrix, sp.csr_matrix, sp.csr_matrix]:
+        """``(M, C, K)`` of the lateral motion in one plane (x and y are identical)."""
+        return self.M_lat, sp.diags(self.c_lat).tocsr(), self.K_lat
+
+    def max_step(self) -> float:
+        """Stability limit ``2 / omega_max`` of the undamped scheme, axial and lateral."""
+        if self._max_step is None:
+            self._max_step = min(stable_step(self.M_ax, self.K_ax), stable_step(self.M_lat, self.K_lat))
+        return self._max_step
+
+    # ------------------------------------------------------------------ state
+    def reset(self, w0: np.ndarray | None = None, u0: np.ndarray | None = None) -> None:
+        """Place the pile at ``w0``, ``u0`` (default undeformed), at rest; zero the works."""
+        self.axial.reset(w0)
+        self.lateral.reset(u0)
+        self.W_F_head = 0.0
+        self.W_Q_head = 0.0
+        self.W_sleeve = 0.0
+
+    # the state lives in the two integrators; these names are the model's vocabulary
+    w = property(lambda self: self.axial.w, doc="axial displacements w_n (N+1,)")
+    u = property(lambda self: self.lateral.w, doc="lateral displacements u_n (N+1, 2)")
+    t_steps = property(lambda self: self.axial.steps)
+    E_kin_ax = property(lambda self: self.axial.E_kin)
+    E_strain_ax = property(lambda self: self.axial.E_strain)
+    W_ext_ax = property(lambda self: self.axial.W_ext)
+    W_damp_ax = property(lambda self: self.axial.W_damp)
+    E_kin_lat = property(lambda self: self.lateral.E_kin)
+    E_strain_lat = property(lambda self: self.lateral.E_strain)
+    W_ext_lat = property(lambda self: self.lateral.W_ext)
+    W_damp_lat = property(lambda self: self.lateral.W_damp)
+
+    def loads(self, F_head: float, Q_x: float, Q_y: float, q_x: np.ndarray, q_y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """External nodal loads (axial (N+1,), lateral (N+1, 2)) for given inputs."""
+        f = self.f_grav_ax.copy()
+        f[0] += F_head
+        fl = self.f_grav_lat.copy()
+        fl[0, 0] += Q_x
+        fl[0, 1] += Q_y
+        fl[self.sleeve_nodes, 0] += q_x
+        fl[self.sleeve_nodes, 1] += q_y
+        return f, fl
+
+    def static_equilibrium(self, F_head: float, Q_x: float, Q_y: float, q_x: np.ndarray, q_y: np.ndarray) -> None:
+        """Settle into static equilibrium ``K w = f`` under the given inputs, at rest.
+
+        A direction without soil support (``G = 0`` or no soil nodes) has a singular
+        ``K``; it starts undeformed instead (its loads then act dynamically from t0).
+        """
+        f, fl = self.loads(F_head, Q_x, Q_y, q_x, q_y)
+        w0 = spla.spsolve(self.K_ax.tocsc(), f) if self.axial_supported else None
+        u0 = None
+        if self.lateral_supported:
+            lu = spla.splu(self.K_lat.tocsc())
+            u0 = np.column_stack([lu.solve(fl[:, 0]), lu.solve(fl[:, 1])])
+        self.reset(w0, u0)
+
+    def step(self, h: float, F_head: float, Q_x: float, Q_y: float, q_x: np.ndarray, q_y: np.ndarray) -> None:
+        """Advance from t_n to t_n + h with the inputs held at their t_n values."""
+        f, fl = self.loads(F_head, Q_x, Q_y, q_x, q_y)
+        self.axial.step(h, f)
+        self.lateral.step(h, fl)
+        if self.energies:
+            dw, du = self.axial.dw, self.lateral.dw
+            sn = self.sleeve_nodes
+            self.W_F_head += F_head * dw[0]
+            self.W_Q_head += Q_x * du[0, 0] + Q_y * du[0, 1]
+            self.W_sleeve += float(q_x @ du[sn, 0] + q_y @ du[sn, 1])
+
+    # ------------------------------------------------------------------ derived outputs
+    # The component publishes exactly these, so an assembled hammer + pile component that
+    # calls them gets bit-identical coupling values.
+    def velocity(self) -> np.ndarray:
+        """Axial velocity estimate at the current time, ``(3 v_{n-1/2} - v_{n-3/2})/2``."""
+        return self.axial.velocity()
+
+    def lateral_velocity(self) -> np.ndarray:
+        return self.lateral.velocity()
+
+    def head_velocity(self) -> float:
+        """Axial velocity of the follower top (node 0) at the current time."""
+        a = self.axial
+        return float(1.5 * a.v_half[0] - 0.5 * a.v_half_prev[0])
+
+    def sleeve_displacement(self) -> np.ndarray:
+        """Lateral displacement (n_sleeve, 2) of the sleeve nodes."""
+        return self.u[self.sleeve_nodes]
+
+    def sleeve_velocity(self) -> np.ndarray:
+        """Lateral velocity estimate (n_sleeve, 2) of the sleeve nodes."""
+        sn = self.sleeve_nodes
+        lat = self.lateral
+        return 1.5 * lat.v_half[sn] - 0.5 * lat.v_half_prev[sn]
+
+    def normal_force(self, element: np.ndarray | int) -> np.ndarray:
+        """Compressive-positive normal force ``-EA dw/dz`` in the given elements (strain-gauge force)."""
+        e = np.asarray(element)
+        w = self.w
+        return -self.EA_e[e] * (w[e + 1] - w[e]) / self.dz
+
+    def strain_energy_density(self) -> np.ndarray:
+        """Axial strain energy per metre of each element, ``EA/2 (dw/dz)^2`` (J/m, Fig. 4.4)."""
+        eps = np.diff(self.w) / self.dz
+        return 0.5 * self.EA_e * eps * eps
+
+    def head_normal_force(self) -> float:
+        """Normal force in the first pile element below the follower joint (compression positive)."""
+        e = min(self.i_pile_head, self.n_nodes - 2)
+        w = self.w
+        return float(-self.EA_e[e] * (w[e + 1] - w[e]) / self.dz)
+
+    def gauge_elements(self) -> np.ndarray:
+        d = np.asarray(self.spec.gauge_depths, float)
+        e = self.i_pile_head + np.floor(d / self.dz + 1e-9).astype(int)
+        return np.minimum(e, self.n_nodes - 2)
+
+    def state(self) -> dict[str, Any]:
+        return {"axial": self.axial.get_state(), "lateral": self.lateral.get_state(),
+                "works": (self.W_F_head, self.W_Q_head, self.W_sleeve)}
+
+    def set_state(self, state: dict[str, Any]) -> None:
+        self.axial.set_state(state["axial"])
+        self.lateral.set_state(state["lateral"])
+        self.W_F_head, self.W_Q_head, self.W_sleeve = state["works"]
