@@ -2,19 +2,19 @@
 
 Usage::
 
-    /tmp/venv/bin/python benchmarks/hammer_step.py [--steps N] [--dz 0.25] [--substeps 1]
+    python benchmarks/hammer_step.py [--steps N] [--dz 0.25] [--substeps 1]
 
-Three timings at the default mesh (dz = 0.25 m: 27 ram + 39 casing nodes + anvil):
+Four timings at the default mesh (dz = 0.25 m: 27 ram + 39 casing nodes + anvil), all
+measured in this run and printed as ratios to the first:
 
-1. *component*: ``evaluate()`` + ``do_step()`` called directly in a bare loop with a
-   scripted follower-top motion (the component's own cost per macro step);
-2. *model*: the same through :class:`components.hammer.HammerModel` alone (no wrapper);
+0. *integrator*: the bare :class:`structural.integrators.CentralDifference` step on the
+   hammer's matrices (the baseline: the arithmetic every step needs);
+1. *model*: :meth:`structural.hammer_model.HammerModel.evaluate` + ``step`` (contacts,
+   monitoring) with a scripted follower-top motion;
+2. *component*: ``evaluate()`` + ``do_step()`` of :class:`components.hammer.Hammer`;
 3. *run*: a full :meth:`cosim.system.System.run` of the hammer on a dashpot pile
    (:class:`components.testing_parts.DashpotPile`) recording F_head, so the master's
    propagation, recording and the pile are included.
-
-The master's share is ``1 - (hammer time inside the run) / (run time)``, with the hammer
-time inside the run estimated from timing 1.  Target (issue 3): <= 20 us per step.
 """
 
 from __future__ import annotations
@@ -52,6 +52,18 @@ def model_loop(ham: Hammer, n: int, h: float) -> float:
     return (time.perf_counter() - t0) / n
 
 
+def integrator_loop(ham: Hammer, n: int, h: float) -> float:
+    ham.setup(0.0)
+    ham.initialise()
+    integ = ham.model.integrator
+    f = ham.model.f_g.copy()
+    integ.step(h, f)
+    t0 = time.perf_counter()
+    for _ in range(n):
+        integ.step(h, f, integ.acceleration(f))
+    return (time.perf_counter() - t0) / n
+
+
 def full_run(kw: dict, n: int, h: float) -> tuple[float, float]:
     s = System("bench")
     s.add("pile", DashpotPile(Z=pile_impedance(math.pi * (0.9144 - 0.0254) * 0.0254), k=1e9))
@@ -79,18 +91,19 @@ def main() -> None:
     m = probe.model
     print(f"hammer mesh: dz = {args.dz} m, {m.nR} ram + {m.nC} casing nodes + anvil = {m.n} DOF; "
           f"substeps = {args.substeps}; stable macro step <= {probe.max_step() * 1e6:.1f} us; h = {args.h * 1e6:g} us")
+    base = min(integrator_loop(Hammer(**kw), args.steps, args.h) for _ in range(args.repeat))
     comp = min(bare_loop(Hammer(**kw), args.steps, args.h) for _ in range(args.repeat))
     model = min(model_loop(Hammer(**kw), args.steps, args.h) for _ in range(args.repeat))
     runs = [full_run(kw, args.steps, args.h) for _ in range(args.repeat)]
     run = min(r[0] for r in runs)
     loop = min(r[1] for r in runs)
-    share_hammer = comp / run
-    print(f"component (evaluate + do_step, bare loop): {comp * 1e6:8.2f} us per macro step"
-          f"  [target <= 20 us: {'met' if comp <= 20e-6 else 'NOT met'}]")
-    print(f"  of which the model alone:                {model * 1e6:8.2f} us ({model / comp:.0%}); wrapper {(comp - model) * 1e6:.2f} us")
-    print(f"whole run (hammer + dashpot pile + master): {run * 1e6:8.2f} us per macro step (step loop {loop * 1e6:.2f} us)")
-    print(f"share of the run inside the hammer: {share_hammer:.0%}; master + pile + recording: {1 - share_hammer:.0%}"
-          f"  (run / component = {run / comp:.2f})")
+    print(f"integrator step alone (baseline):           {base * 1e6:8.2f} us per step   ratio 1.00")
+    print(f"model (evaluate + step):                    {model * 1e6:8.2f} us per step   ratio {model / base:5.2f}")
+    print(f"component (evaluate + do_step):             {comp * 1e6:8.2f} us per step   ratio {comp / base:5.2f}"
+          f"  (wrapper {comp / model:.2f} x model)")
+    print(f"whole run (hammer + dashpot pile + master): {run * 1e6:8.2f} us per step   ratio {run / base:5.2f}"
+          f"  (step loop {loop * 1e6:.2f} us; run / component {run / comp:.2f})")
+    print(f"share of the run inside the hammer: {comp / run:.0%}; master + pile + recording: {1 - comp / run:.0%}")
 
 
 if __name__ == "__main__":

@@ -248,6 +248,7 @@ class HammerModel:
         self.F_prev: float | None = None
         self.wh_prev = 0.0
         self.E_pot0 = float(self.f_g @ self.w_init)
+        self._cache: tuple[Any, ...] | None = None
         self.evaluate(w_head)
         self.E_strain0 = self.E_strain
         self.E_ram_kin0 = self.E_ram_kin
@@ -266,6 +267,7 @@ class HammerModel:
         self.integrator.set_state(st["integrator"])
         for k in ("ram_made", "ram_released", "blow_over", "W", "F_prev", "wh_prev"):
             setattr(self, k, st[k])
+        self._cache = None
 
     # ------------------------------------------------------------------ forces
     def _contacts(self, w_f: float) -> tuple[float, float, float, float, float]:
@@ -319,15 +321,20 @@ class HammerModel:
     def evaluate(self, w_head: float) -> None:
         """Outputs at the current communication point for follower top ``w_head``."""
         s = self.spec
-        p_ra, p_sh, f, _, _ = self._contacts(w_head)
+        contacts = self._contacts(w_head)
+        p_ra, p_sh, f, _, _ = contacts
+        integ = self.integrator
+        loads = self._loads(p_ra, p_sh, f)
+        a = integ.acceleration(loads)
+        # step() reuses these while state and w_head are unchanged (same arithmetic)
+        self._cache = (integ.steps, w_head, contacts, loads, a)
         self.F_head = f
         q = f * self._sin_a if not self.blow_over else 0.0
         self.Q = q
         self.Q_x = q * self._cos_az
         self.Q_y = q * self._sin_az
         self.contact_af = f > 0.0
-        integ = self.integrator
-        v = integ.velocity(self._loads(p_ra, p_sh, f))  # v_{n-1/2} + h/2 a_n
+        v = integ.velocity(a=a)  # v_{n-1/2} + h/2 a_n
         Mv = self.M @ v
         nR = self.nR
         w = integ.w
@@ -381,18 +388,26 @@ class HammerModel:
                 f"{self.max_step():.6g} s or more substeps"
             )
         integ = self.integrator
-        p_ra, p_sh, f, d_ra, d_af = self._contacts(w_head)
+        c = self._cache
+        if c is not None and c[0] == integ.steps and c[1] == w_head:
+            _, _, (p_ra, p_sh, f, d_ra, d_af), loads, a = c
+        else:
+            p_ra, p_sh, f, d_ra, d_af = self._contacts(w_head)
+            loads = self._loads(p_ra, p_sh, f)
+            a = integ.acceleration(loads)
+        self._cache = None
         # work on the follower up to t_n (trapezoidal rule over communication points)
         if self.F_prev is not None:
             self.W += 0.5 * (self.F_prev + f) * (w_head - self.wh_prev)
         self.F_prev = f
         self.wh_prev = w_head
         self._update_flags(d_ra, d_af)
-        integ.step(dl, self._loads(p_ra, p_sh, f))
+        integ.step(dl, loads, a)
         for j in range(1, n_sub):
             p_ra, p_sh, f, d_ra, d_af = self._contacts(w_head + (j * dl) * v_head)
             self._update_flags(d_ra, d_af)
-            integ.step(dl, self._loads(p_ra, p_sh, f))
+            loads = self._loads(p_ra, p_sh, f)
+            integ.step(dl, loads, integ.acceleration(loads))
 
     # ------------------------------------------------------------------ lateral
     def lateral(self) -> HammerLateral:

@@ -131,6 +131,11 @@ class CentralDifference:
             return self._m_solver
         return self._cache.get(h)
 
+    @property
+    def factorisations(self) -> int:
+        """How many times ``M + h/2 C`` (or ``M``) has been factorised."""
+        return self._cache.builds + (self._m_solver is not None)
+
     def reset(self, w0: np.ndarray | None = None, v0: np.ndarray | None = None) -> None:
         """State ``w0`` (default zero); at rest (``v_{-1/2} = 0``) or, with ``v0``, moving at ``v0``."""
         self.w = np.zeros(self.shape) if w0 is None else np.array(w0, float).reshape(self.shape)
@@ -148,15 +153,28 @@ class CentralDifference:
         self.E_strain = 0.5 * float(np.vdot(self.w, self.Kw))
 
     # ------------------------------------------------------------------ step
-    def step(self, h: float, f: np.ndarray) -> None:
-        """Advance t_n -> t_n + h with the loads ``f`` (shape of the state) held at t_n."""
-        S = self.solver(h)
+    def _rhs(self, f: np.ndarray, v: np.ndarray) -> np.ndarray:
+        r = f - self.Kw
+        if not self._undamped:
+            r -= self._damp(v)
+        return r
+
+    def step(self, h: float, f: np.ndarray, a: np.ndarray | None = None) -> None:
+        """Advance t_n -> t_n + h with the loads ``f`` (shape of the state) held at t_n.
+
+        ``a``: for an undamped system, ``M^-1 (f - K w_n)`` if the caller already has it
+        (:meth:`acceleration`), saving the solve; the result is the same to the bit.
+        """
+        if a is None or not self._undamped:
+            S = self.solver(h)
+            v_ref = self.v_half if self.v0 is None else self.v0
+            a = S.solve(self._rhs(f, v_ref))
         if self.v0 is None:
             v_old = self.v_half
-            v_new = v_old + h * S.solve(f - self.Kw - self._damp(v_old))
+            v_new = v_old + h * a
         else:  # first step from a given velocity: half a kick
             v0 = self.v0
-            half = (0.5 * h) * S.solve(f - self.Kw - self._damp(v0))
+            half = (0.5 * h) * a
             v_old, v_new = v0 - half, v0 + half
             self.v0 = None
         w_new = self.w + h * v_new
@@ -176,25 +194,30 @@ class CentralDifference:
         self.steps += 1
 
     # ------------------------------------------------------------------ velocity at t_n
-    def velocity(self, f: np.ndarray | None = None) -> np.ndarray:
+    def velocity(self, f: np.ndarray | None = None, a: np.ndarray | None = None) -> np.ndarray:
         """Second-order velocity at the current time t_n.
 
-        Without ``f``: ``(3 v_{n-1/2} - v_{n-3/2}) / 2``, a function of the state only (so a
+        Without loads: ``(3 v_{n-1/2} - v_{n-3/2}) / 2``, a function of the state only (so a
         velocity output needs no input).  With the loads ``f`` at t_n:
-        ``v_{n-1/2} + h/2 a_n``, from ``(M + h/2 C) v_n = M v_{n-1/2} + h/2 (f - K w_n)``.
-        Before the first step: ``v0`` (or zero at rest).
+        ``v_{n-1/2} + h/2 a_n``, from ``(M + h/2 C) v_n = M v_{n-1/2} + h/2 (f - K w_n)``
+        (``a``: :meth:`acceleration` instead of ``f``, undamped systems).  Before the first
+        step: ``v0`` (or zero at rest).
         """
         if self.steps == 0:
             return np.zeros(self.shape) if self.v0 is None else self.v0.copy()
+        h = self.h_last
+        if a is not None and self._undamped:
+            return self.v_half + (0.5 * h) * a
         if f is None:
             return 1.5 * self.v_half - 0.5 * self.v_half_prev
-        h = self.h_last
-        return self.v_half + (0.5 * h) * self.solver(h).solve(f - self.Kw - self._damp(self.v_half))
+        return self.v_half + (0.5 * h) * self.solver(h).solve(self._rhs(f, self.v_half))
 
     def acceleration(self, f: np.ndarray) -> np.ndarray:
         """``M^-1 (f - K w_n - C v_n)`` at the current state, ``v_n`` from :meth:`velocity`."""
         if self._m_solver is None:
             self._m_solver = factorise(self.M)
+        if self._undamped:
+            return self._m_solver.solve(f - self.Kw)
         return self._m_solver.solve(f - self.Kw - self._damp(self.velocity()))
 
     # ------------------------------------------------------------------ state
