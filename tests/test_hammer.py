@@ -1,4 +1,4 @@
-"""Verification of the hammer component (issue 3; thesis section 3.2, GUIDE.md closed forms).
+"""Verification of the hammer component (thesis section 3.2; closed forms in docs/physics.md).
 
 The pile is replaced by :class:`components.testing_parts.DashpotPile` (a semi-infinite
 pile seen from its head, F = Z v, Z = EA/c; with an optional spring to ground).  Numbers
@@ -118,7 +118,7 @@ RIGID_H = 1e-6
 
 
 def rigid_closed_form(m_ram: float, v0: float, k: float = 1e9, Z: float = Z_PILE) -> tuple[float, float]:
-    """Peak of F'' + (k/Z) F' + (k/M) F = 0, F(0) = 0, F'(0) = k v0 (GUIDE.md)."""
+    """Peak of F'' + (k/Z) F' + (k/M) F = 0, F(0) = 0, F'(0) = k v0 (rigid ram on a spring on a dashpot)."""
     beta = k / (2 * Z)
     wd = math.sqrt(k / m_ram - beta**2)
     ts = math.atan2(wd, beta) / wd
@@ -165,11 +165,14 @@ def test_peak_force_converges_under_refinement():
         r, _ = blow(dict(dz=dz), h=h, stop=2.4e-3, k_pile=1e8, record=("hammer.F_head",))
         peaks.append(refined_peak(r.time, r["hammer.F_head"])[0])
     diffs = np.abs(np.diff(peaks))
-    orders = np.log2(diffs[:-1] / diffs[1:])
+    # no closed form: self-convergence, the rate of the successive differences fitted over
+    # the four resolutions (contact switching makes single ratios erratic: 1.7 then 2.9)
+    dzs = 0.25 / 2 ** np.arange(3)
+    order = np.polyfit(np.log(dzs), np.log(diffs), 1)[0]
     print(f"\npeak follower force {np.round(np.array(peaks) / 1e6, 4)} MN for dz = 0.25 .. 0.03125 m; "
-          f"differences {np.round(diffs / 1e3, 1)} kN; observed orders {np.round(orders, 2)}")
+          f"differences {np.round(diffs / 1e3, 1)} kN; fitted order {order:.2f}")
     assert np.all(diffs[1:] < diffs[:-1])
-    assert np.all((orders > 1.0) & (orders < 4.0))
+    assert 1.5 < order < 3.5  # a second-order scheme with non-smooth contacts
     assert diffs[-1] < 1e-3 * peaks[-1]
 
 
@@ -254,7 +257,7 @@ def test_static_start_nothing_moves_but_the_ram():
     fresh.set("w_head", w_settled)
     fresh.initialise()
     fresh.evaluate()
-    a = fresh.model._a_cache
+    a = fresh.model.acceleration(w_settled)
     assert np.abs(a[m.nR:]).max() < 1e-6  # m/s2, against g = 9.81
     assert np.allclose(a[: m.nR], 9.81, rtol=1e-9)
     assert fresh.contact_anvil_follower and fresh.contact_casing_anvil and not fresh.contact_ram_anvil
@@ -316,13 +319,14 @@ def test_step_is_pure_and_state_roundtrips():
         a.evaluate()  # b is never evaluated
         a.do_step(n * 2e-6, 2e-6)
         b.do_step(n * 2e-6, 2e-6)
-    assert np.array_equal(a.model.y, b.model.y) and np.array_equal(a.model.u, b.model.u)
+    ia, ib = a.model.integrator, b.model.integrator
+    assert np.array_equal(ia.w, ib.w) and np.array_equal(ia.v_half, ib.v_half)
     saved = a.get_state()
     a.do_step(0.0, 2e-6)
-    after = a.model.y.copy()
+    after = ia.w.copy()
     a.set_state(saved)
     a.do_step(0.0, 2e-6)
-    assert np.array_equal(a.model.y, after)
+    assert np.array_equal(ia.w, after)
 
 
 def test_substeps_agree_with_single_steps():
