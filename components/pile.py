@@ -38,6 +38,7 @@ from cosim.ports import finite, in_range, input_port, non_negative, output_port,
 
 from structural.pile_model import HammerInertia, PileGeometry, PileModel, PileSpec, WaterSpec
 from structural.sections import INCH, tube
+from structural.sleeve import SleeveGeometry
 from structural.soil import SoilProfile
 
 __all__ = ["Pile", "hammer_lateral_parameters"]
@@ -78,12 +79,8 @@ def _n_sleeve(self: Any) -> int:
 
 
 def _sleeve_idx(self: Any) -> np.ndarray:
-    dz = float(self.dz)
-    n = round((self.follower_length + self.pile_length) / dz)
-    z = np.arange(n + 1) * dz
-    top = self.follower_length + self.pile_length - self.penetration - self.sleeve_top_above_mudline
-    tol = 1e-9 * dz
-    return np.nonzero((z >= top - tol) & (z <= top + self.sleeve_height + tol))[0]
+    return SleeveGeometry(self.sleeve_height, self.sleeve_top_above_mudline).pile_node_indices(
+        self.follower_length + self.pile_length, self.penetration, float(self.dz))
 
 
 def _n_nodes(self: Any) -> int:

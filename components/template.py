@@ -84,7 +84,7 @@ class Template(Component):
 
     template_file: str = parameter("", description="template TOML file ('' = the shipped Britannia layout)")
     sleeve: str = parameter("", description="coupled sleeve node ('' = the file's default_sleeve)")
-    refinement: int = parameter(1, unit="1", description="elements per member = file's elements x refinement", validator=_integer_at_least_one)
+    refinement: int = parameter(1, description="elements per member = file's elements x refinement", validator=_integer_at_least_one)
     reduction: str = parameter("craig_bampton", description="'craig_bampton' (sleeve DOFs as boundary) or 'none' (all modes)", validator=_reduction_ok)
     cutoff: float = parameter(2000.0, unit="Hz", description="Craig-Bampton cut-off of the fixed-interface modes", validator=positive)
     damping_f1: float = parameter(1.0, unit="Hz", description="Rayleigh damping: first frequency", validator=positive)

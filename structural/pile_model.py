@@ -52,6 +52,7 @@ from .integrators import CentralDifference, stable_step
 from .mesh1d import lump, lump_window, overlap, uniform_mesh
 from .rods import rod_matrices
 from .sections import INCH, Section, tube
+from .sleeve import SleeveGeometry
 from .soil import SoilProfile
 
 __all__ = [
@@ -166,17 +167,8 @@ class PileSpec:
 def sleeve_node_indices(spec: PileSpec) -> np.ndarray:
     """Indices of the nodes inside the sleeve (top ``sleeve_top_above_mudline`` above the mudline)."""
     geo = spec.geometry
-    z = geo.z_nodes
-    top = geo.z_mudline - spec.sleeve_top_above_mudline
-    bottom = top + spec.sleeve_height
-    tol = 1e-9 * geo.dz
-    idx = np.nonzero((z >= top - tol) & (z <= bottom + tol))[0]
-    if idx.size == 0:
-        raise SpecError(
-            f"PileSpec: the sleeve z in [{top:g}, {bottom:g}] m holds no pile node (nodes 0 .. {z[-1]:g} m, "
-            f"dz = {geo.dz:g} m); check penetration, sleeve_top_above_mudline and sleeve_height"
-        )
-    return idx
+    return SleeveGeometry(spec.sleeve_height, spec.sleeve_top_above_mudline).node_indices(
+        geo.z_nodes, geo.z_mudline, geo.dz)
 
 
 class PileModel:
