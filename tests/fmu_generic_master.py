@@ -32,7 +32,7 @@ class GenericMaster:
             self.vr[name] = {v.name: v.valueReference for v in md.modelVariables}
             kw = dict(unzipDirectory=extract(str(path)), modelIdentifier=md.coSimulation.modelIdentifier,
                       instanceName=name)
-            slave = FMU3Slave(guid=md.instantiationToken, **kw) if self.v3 else FMU2Slave(guid=md.guid, **kw)
+            slave = FMU3Slave(guid=getattr(md, "instantiationToken", None) or md.guid, **kw) if self.v3 else FMU2Slave(guid=md.guid, **kw)
             slave.instantiate()
             if not self.v3:
                 slave.setupExperiment(startTime=0.0)

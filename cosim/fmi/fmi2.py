@@ -12,7 +12,7 @@ import weakref
 from collections.abc import Callable
 from typing import Any
 
-from .model import ModelDescription
+from .model import ModelDescription, raw_function
 
 __all__ = ["Fmi2Binding", "TYPES"]
 
@@ -110,7 +110,7 @@ class Fmi2Binding:
         self.slave.exitInitializationMode()
 
     def raw(self, suffix: str) -> Any:
-        return self.slave._functions[f"fmi2{suffix}"]
+        return raw_function(self.slave, f"fmi2{suffix}")
 
     @staticmethod
     def value_args(handle: Any, vr_arr: Any, nvr: int, buf: Any, n_values: int) -> tuple:

@@ -11,7 +11,7 @@ import ctypes
 from collections.abc import Callable
 from typing import Any
 
-from .model import ModelDescription
+from .model import ModelDescription, raw_function
 
 __all__ = ["Fmi3Binding", "TYPES"]
 
@@ -63,7 +63,7 @@ class Fmi3Binding:
         self.slave.exitInitializationMode()
 
     def raw(self, suffix: str) -> Any:
-        return self.slave._functions[f"fmi3{suffix}"]
+        return raw_function(self.slave, f"fmi3{suffix}")
 
     @staticmethod
     def value_args(handle: Any, vr_arr: Any, nvr: int, buf: Any, n_values: int) -> tuple:

@@ -8,10 +8,11 @@ Nothing else in the project touches fmpy's model objects: :func:`read_model` ret
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import attrs
 
-__all__ = ["ModelDescription", "Unknown", "Variable", "read_model"]
+__all__ = ["ModelDescription", "Unknown", "Variable", "raw_function", "read_model"]
 
 
 @attrs.frozen
@@ -59,6 +60,22 @@ class ModelDescription:
         return int(self.fmi_version.split(".")[0])
 
 
+def raw_function(slave: Any, name: str) -> Any:
+    """The ctypes function ``name`` of an fmpy slave, without fmpy's status check.
+
+    Recent fmpy keeps them in ``slave._functions``; older fmpy (0.3.22, the oldest that
+    installs next to numpy 1.24) wraps them in status-checking Python functions and leaves
+    the configured ctypes function (argtypes set) cached on the shared library object.
+    """
+    functions = getattr(slave, "_functions", None)
+    if functions is not None and name in functions:
+        return functions[name]
+    fn = getattr(slave.dll, name)
+    if fn.argtypes is None:  # pragma: no cover - fmpy did not declare it
+        raise AttributeError(f"fmpy {type(slave).__name__} declares no {name}")
+    return fn
+
+
 def _unknowns(items: list) -> tuple[Unknown, ...]:
     out = []
     for u in items:
@@ -90,7 +107,9 @@ def read_model(path: str | Path, validate: bool = False) -> ModelDescription:
     return ModelDescription(
         fmi_version=str(md.fmiVersion), model_name=md.modelName, description=md.description or "",
         model_identifier=cs.modelIdentifier,
-        token=(md.guid if str(md.fmiVersion).startswith("2") else md.instantiationToken) or "",
+        # fmpy < 0.3.23 keeps FMI 3's instantiationToken in ``guid``
+        token=(md.guid if str(md.fmiVersion).startswith("2")
+               else getattr(md, "instantiationToken", None) or md.guid) or "",
         can_get_and_set_state=can_state,
         can_handle_variable_step=bool(getattr(cs, "canHandleVariableCommunicationStepSize", False)),
         variables=tuple(variables), outputs=_unknowns(md.outputs), initial_unknowns=_unknowns(md.initialUnknowns),
