@@ -15,7 +15,11 @@ Call sequence (what the master does, and what a test harness may do by hand)::
     c.terminate()
 
 Optional: ``get_state()`` / ``set_state(s)`` save and restore the complete state (for
-iteration or rollback); ``max_step()`` reports the largest stable step for the current
+iteration or rollback; ``can_get_state`` says whether they work, ``update_state(s)`` may
+refresh a saved state in place); ``step_error()`` is the component's own estimate of the
+error of the step it just took, relative to its tolerance (above 1: the master retakes the
+step in halves when the run asks for step rejection, see :mod:`cosim.algorithm`);
+``do_step`` may raise :class:`~cosim.errors.StepRejected` to refuse a step (FMI Discard); ``max_step()`` reports the largest stable step for the current
 parameters; ``static_solve()`` puts the component in static equilibrium under its current
 inputs (called, repeatedly, between ``initialise`` and the first step when the system asks
 for a coupled static initialisation; see :mod:`cosim.coupling`).
@@ -129,6 +133,21 @@ class Component:
     def max_step(self) -> float:
         """Largest stable communication step for the current parameters (``inf``: no limit)."""
         return float("inf")
+
+    #: whether get_state/set_state work (an FMU says so in its model description)
+    can_get_state: bool = True
+
+    def step_error(self) -> float:
+        """Optional: the estimated error of the step just taken, relative to the component's
+        own tolerance; above 1 asks for the step to be retaken smaller (only runs with step
+        rejection ask, right after every ``do_step``).  Components that do not override it
+        are never asked."""
+        return 0.0
+
+    def update_state(self, state: Any) -> Any:
+        """The current state, possibly written into ``state`` (an earlier :meth:`get_state`
+        result) to reuse it; the default takes a fresh copy."""
+        return self.get_state()
 
     def get_state(self) -> Any:
         """An opaque copy of the complete state."""

@@ -106,9 +106,14 @@ class Interface:
 
 
 def iterate(sweep: Callable[[np.ndarray], np.ndarray], x0: np.ndarray, spec: InterfaceIteration,
-            interface: Interface, what: str = "interface iteration") -> tuple[np.ndarray, int]:
+            interface: Interface, what: str = "interface iteration",
+            floor: np.ndarray | None = None) -> tuple[np.ndarray, int]:
     """Solve ``sweep(x) = x`` from ``x0``; return (x, iterations).  On return the
     components hold the response to x (the last sweep was at x).
+
+    ``floor`` (per entry) is a lower bound of the scale the tolerance is relative to: a
+    step iteration passes the magnitudes seen earlier in the run, so that an interface
+    passing through zero is judged against its usual size, not against round-off.
 
     Raises :class:`~cosim.errors.ConvergenceError` naming every port whose residual is
     above the tolerance after ``spec.max_iter`` iterations (or once it is not finite)."""
@@ -116,7 +121,8 @@ def iterate(sweep: Callable[[np.ndarray], np.ndarray], x0: np.ndarray, spec: Int
     for k in range(spec.max_iter + 1):
         g = sweep(x)
         r = g - x
-        limit = spec.tol * interface.scales(x, g) + spec.atol
+        scale = interface.scales(x, g) if floor is None else np.maximum(interface.scales(x, g), floor)
+        limit = spec.tol * scale + spec.atol
         if np.all(np.abs(r) <= limit):
             return x, k
         if k == spec.max_iter or not np.all(np.isfinite(r)):
@@ -125,7 +131,6 @@ def iterate(sweep: Callable[[np.ndarray], np.ndarray], x0: np.ndarray, spec: Int
             x = x + spec.relaxation * r
             continue
         jac = np.empty((x.size, x.size))
-        scale = interface.scales(x, g)
         g_scale = float(np.max(np.abs(g))) if g.size else 0.0
         for j in range(x.size):
             # forward difference; a step whose response is lost in round-off is enlarged

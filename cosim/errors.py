@@ -11,6 +11,7 @@ __all__ = [
     "ComponentError",
     "ParameterError",
     "StopRequested",
+    "StepRejected",
     "ConvergenceError",
     "UnconnectedInputWarning",
     "StepSizeWarning",
@@ -113,3 +114,12 @@ class ConvergenceError(ComponentError):
                    + "; ".join(m for _, m in off) + f"; {hint}")
         first = off[0][0].split(".")[0] if off else "(master)"
         return cls(first, message, [n for n, _ in off])
+
+
+class StepRejected(ComponentError):
+    """A component refused the step it was asked for (FMI: ``Discard`` from doStep).
+
+    Fatal to a plain run, like any :class:`ComponentError`; a run with step rejection
+    (``Jacobi(rollback=Rollback())``) restores every component to the start of the step and
+    retakes it in smaller pieces.  A native component may raise it from ``do_step`` (with
+    its state unchanged or not: the master restores it)."""

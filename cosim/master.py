@@ -9,7 +9,8 @@ counter n, never from summing h):
 
   1. propagate: outputs at t_n to the inputs they drive, in feedthrough order;
   2. observe: ``on_step(n, t_n)`` of every observer (recording every k-th point);
-  3. step: the algorithm advances the components to t_{n+1}.
+  3. step: the algorithm advances the components to t_{n+1} (with step rejection or
+     iterative coupling when the algorithm was built with them: :mod:`cosim.algorithm`).
 
 After the last step the outputs at the stop time are propagated and observed.  However
 the run ends (completed, failed, interrupted, or terminated at a component's request
@@ -148,6 +149,12 @@ def run_system(
                 )
 
         plan = compile_plan(system, clock)
+        current = ["(master)"]
+        propagate = plan.propagator(current)
+        algorithm.bind(plan, h, propagate, current)
+        attach = getattr(algorithm, "attach", None)
+        if attach is not None:  # an algorithm that needs the components (rollback, iteration)
+            attach(comps, system.connections)
         metadata = run_metadata(system, start_time=t0, stop_time=float(stop_time), step=h, n_steps=n_steps,
                                 record_every=record_every, scheme=getattr(algorithm, "name", type(algorithm).__name__))
         info = RunInfo(system.name, comps, t0, h, n_steps, metadata)
@@ -162,9 +169,6 @@ def run_system(
             _quietly(comp.terminate, what=f"{name}: terminate")
         raise
 
-    current = ["(master)"]
-    propagate = plan.propagator(current)
-    algorithm.bind(plan, h, propagate, current)
     step_algo = algorithm.step
     # the observers' per-point calls, as one callable (the common case: the recorder alone)
     hooks = [obs.on_step for obs in watchers if type(obs).on_step is not Observer.on_step or "on_step" in vars(obs)]
@@ -231,6 +235,9 @@ def run_system(
         metadata["error"] = str(exc)
     finally:
         metadata["wall_time"] = _time.perf_counter() - wall0
+        stats = getattr(algorithm, "stats", None)
+        if stats is not None and (control := stats()):
+            metadata["step_control"] = control
         for obs in watchers:
             _quietly(obs.on_end, str(metadata["status"]), metadata, what="observer on_end")
         for name, comp in comps.items():

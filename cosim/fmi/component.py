@@ -57,7 +57,7 @@ import attrs
 import numpy as np
 
 from ..component import Component
-from ..errors import ComponentError, ParameterError, StopRequested
+from ..errors import ComponentError, ParameterError, StepRejected, StopRequested
 from ..ports import Causality, Port, Variability, VarType
 from . import fmi2, fmi3
 from .model import ModelDescription, Variable, read_model
@@ -450,6 +450,9 @@ class FMUComponent(Component):
         self._step_gen += 1
         assert self._step is not None, "do_step before setup"
         status, stop, last = self._step(t, h)
+        if status == 2 and not stop:
+            raise StepRejected(self._label(), f"FMU {self.path.name}: {self._fname('DoStep')} failed with status Discard "
+                               f"(the step from t = {t:.9g} s by h = {h:.6g} s was refused)", time=t, log=list(self.log))
         if status:
             self._check(self._fname("DoStep"), status)
         if stop:
@@ -492,6 +495,22 @@ class FMUComponent(Component):
             raise NotImplementedError(
                 f"{self._who()}: the FMU does not support getFMUstate/setFMUstate (canGetAndSetFMUstate is false)"
             )
+
+    @property
+    def can_get_state(self) -> bool:
+        """Whether the model description says canGetAndSetFMUstate (FMI 3: ...FMUState)."""
+        return self.model_description.can_get_and_set_state
+
+    def update_state(self, state: FMUState) -> FMUState:
+        """Overwrite ``state`` (from this instance's :meth:`get_state`) with the current FMU
+        state, reusing its memory (fmi2GetFMUstate / fmi3GetFMUState on an existing state)."""
+        self._require_instance("update_state")
+        self._require_state_support()
+        if not isinstance(state, FMUState) or state not in self._states:
+            raise ValueError(f"{self._who()}: update_state needs a state returned by this instance's get_state()")
+        assert self._binding is not None
+        state.handle = self._call(self._fname("GetFMUstate"), self._binding.get_state, state.handle)
+        return state
 
     def get_state(self) -> FMUState:
         self._require_instance("get_state")

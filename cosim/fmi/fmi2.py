@@ -144,8 +144,16 @@ class Fmi2Binding:
     def terminate(self) -> None:
         self.slave.terminate()
 
-    def get_state(self) -> Any:
-        return self.slave.getFMUstate()
+    def get_state(self, into: Any = None) -> Any:
+        """A new FMU state, or ``into`` (an earlier one) overwritten in place."""
+        if into is None:
+            return self.slave.getFMUstate()
+        status = raw_function(self.slave, "fmi2GetFMUstate")(self.handle, ctypes.byref(into))
+        if status > 1:
+            from fmpy.fmi1 import FMICallException
+
+            raise FMICallException(function="fmi2GetFMUstate", status=status)
+        return into
 
     def set_state(self, handle: Any) -> None:
         self.slave.setFMUstate(handle)

@@ -92,8 +92,16 @@ class Fmi3Binding:
     def terminate(self) -> None:
         self.slave.terminate()
 
-    def get_state(self) -> Any:
-        return self.slave.getFMUState()
+    def get_state(self, into: Any = None) -> Any:
+        """A new FMU state, or ``into`` (an earlier one) overwritten in place."""
+        if into is None:
+            return self.slave.getFMUState()
+        status = raw_function(self.slave, "fmi3GetFMUState")(self.handle, ctypes.byref(into))
+        if status > 1:
+            from fmpy.fmi1 import FMICallException
+
+            raise FMICallException(function="fmi3GetFMUState", status=status)
+        return into
 
     def set_state(self, handle: Any) -> None:
         self.slave.setFMUState(handle)

@@ -1,0 +1,128 @@
+"""Iterative coupling: a stiff two-mass system split into three components (two masses and
+the spring-damper between them, whose forces feed straight back into the masses: an
+algebraic loop within each step) converges, step by step, to the monolithic solution.
+
+Each mass takes the semi-implicit Euler step with the force held over the step,
+``v_{n+1} = v_n + h F / m``, ``x_{n+1} = x_n + h v_{n+1}``.  Iterated until the force used
+equals the spring-damper's force at the end of the step, the three components together
+take the backward Euler step of the coupled system, ``y_{n+1} = y_n + h A y_{n+1}``,
+computed here independently by one linear solve per step.  The explicit (non-iterated)
+coupling of the same components is unstable at this stiffness (k h^2 / m = 40).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from components.oscillator import SpringDamper
+from cosim import Component, System, component
+from cosim.algorithm import GaussSeidel, Jacobi
+from cosim.coupling import InterfaceIteration
+from cosim.errors import ConvergenceError
+from cosim.ports import finite, input_port, output_port, parameter, positive
+
+M_A, M_B, K, C = 1.0, 2.0, 4.0e5, 20.0
+X_A0, X_B0 = 0.0, 1.0e-3
+H, STOP = 0.01, 0.5  # k h^2 / m_a = 40: far beyond any explicit coupling's limit
+
+
+@component
+class ImplicitMass(Component):
+    """A point mass: semi-implicit Euler with the force input held over the step."""
+
+    m: float = parameter(1.0, unit="kg", description="mass", validator=positive)
+    x0: float = parameter(0.0, unit="m", description="initial position", validator=finite)
+    F: float = input_port(0.0, unit="N", description="applied force")
+    x: float = output_port(0.0, unit="m", description="position")
+    v: float = output_port(0.0, unit="m/s", description="velocity")
+
+    def setup(self, start_time: float = 0.0) -> None:
+        super().setup(start_time)
+        self.x, self.v = self.x0, 0.0
+
+    def do_step(self, t: float, h: float) -> None:
+        self.v = self.v + h * self.F / self.m
+        self.x = self.x + h * self.v
+
+
+def split_system() -> System:
+    system = System("stiff_two_mass")
+    system.add("a", ImplicitMass(m=M_A, x0=X_A0))
+    system.add("b", ImplicitMass(m=M_B, x0=X_B0))
+    system.add("spring", SpringDamper(k=K, c=C))
+    for end in ("a", "b"):
+        system.connect(f"{end}.x", f"spring.x_{end}")
+        system.connect(f"{end}.v", f"spring.v_{end}")
+    system.connect("spring.F_a", "a.F")
+    system.connect("spring.F_b", "b.F")
+    return system
+
+
+def monolithic(n_steps: int) -> np.ndarray:
+    """Backward Euler of y = (x_a, v_a, x_b, v_b): (I - h A) y_{n+1} = y_n."""
+    A = np.array([[0, 1, 0, 0],
+                  [-K / M_A, -C / M_A, K / M_A, C / M_A],
+                  [0, 0, 0, 1],
+                  [K / M_B, C / M_B, -K / M_B, -C / M_B]])
+    step = np.linalg.inv(np.eye(4) - H * A)
+    y = np.array([X_A0, 0.0, X_B0, 0.0])
+    out = [y]
+    for _ in range(n_steps):
+        y = step @ y
+        out.append(y)
+    return np.array(out)
+
+
+RECORD = ["a.x", "a.v", "b.x", "b.v"]
+
+
+def _run(scheme) -> tuple[np.ndarray, dict]:
+    result = split_system().run(STOP, H, record=RECORD, progress=False, scheme=scheme)
+    return np.column_stack([np.asarray(result[r]) for r in RECORD]), result.metadata
+
+
+def _rel(got: np.ndarray, ref: np.ndarray) -> float:
+    return float(np.max(np.abs(got - ref) / np.max(np.abs(ref), axis=0)))
+
+
+@pytest.mark.parametrize("scheme", [Jacobi, GaussSeidel])
+def test_newton_on_the_interface_gives_the_monolithic_solution(scheme: type) -> None:
+    got, meta = _run(scheme(iteration=InterfaceIteration(method="newton", tol=1e-12)))
+    print(scheme.__name__, meta["step_control"], _rel(got, monolithic(round(STOP / H))))
+    ref = monolithic(round(STOP / H))
+    assert _rel(got, ref) < 1e-9
+    control = meta["step_control"]
+    # the step is linear in the interface: one Newton update converges it (a second one
+    # may be taken to correct the forward-difference Jacobian's round-off)
+    assert control["max_iterations"] <= 2 and control["iteration"] == "newton"
+
+
+def test_relaxed_fixed_point_converges_to_the_same_solution() -> None:
+    # G(x) - x has eigenvalues down to about -1 - k h^2 (1/m_a + 1/m_b) = -61: plain
+    # substitution diverges; relaxation w = 1/40 keeps |1 + w lambda| < 1
+    got, meta = _run(Jacobi(iteration=InterfaceIteration(method="fixed-point", relaxation=1 / 40, tol=1e-11,
+                                                          max_iter=3000)))
+    print(meta["step_control"], _rel(got, monolithic(round(STOP / H))))
+    assert _rel(got, monolithic(round(STOP / H))) < 1e-7
+    assert meta["step_control"]["max_iterations"] > 1
+
+
+def test_explicit_coupling_of_the_same_components_is_unstable() -> None:
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            got, _ = _run(Jacobi())
+        except Exception as exc:  # non-finite values are refused by the recorder: unstable
+            print("explicit:", exc)
+            return
+    print("explicit:", _rel(got, monolithic(round(STOP / H))))
+    assert _rel(got, monolithic(round(STOP / H))) > 1.0
+
+
+def test_iteration_limit_is_a_convergence_error_naming_ports() -> None:
+    with pytest.raises(ConvergenceError) as info:
+        _run(Jacobi(iteration=InterfaceIteration(method="fixed-point", relaxation=1.0, max_iter=5)))
+    assert "step iteration from t = 0 s" in str(info.value) and info.value.ports
