@@ -32,7 +32,10 @@ The FMU's log messages are captured through the logger callback (kept, last 500,
 component; forwarded to the ``cosim.fmu`` Python logger at or above ``log_level``).  An FMI
 status Warning is a Python ``logging`` warning; Discard, Error and Fatal raise
 :class:`~cosim.errors.ComponentError` naming the component, the FMU file and the FMI
-function that failed, with the FMU's own log lines in ``log``.  An FMU that asks to end
+function that failed, with the FMU's own log lines in ``log`` (a Discard from doStep as its
+subclass :class:`~cosim.errors.StepRejected`, which a run with step rejection answers by
+restoring every state and retaking the step in halves; FMU states are saved with
+fmi2GetFMUstate / fmi3GetFMUState, refreshed in place by :meth:`FMUComponent.update_state`).  An FMU that asks to end
 the run (FMI 2: Discard from fmi2DoStep with ``fmi2GetBooleanStatus(fmi2Terminated)``
 true; FMI 3: ``terminateSimulation`` from fmi3DoStep) makes :meth:`FMUComponent.do_step`
 raise :class:`~cosim.errors.StopRequested` with the time up to which its results are
