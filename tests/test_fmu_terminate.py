@@ -86,7 +86,7 @@ def test_stop_requested_is_not_a_component_error() -> None:
 
 
 def test_unsupported_variables_are_named_not_dropped(stair: dict, tmp_path: Path, caplog: pytest.LogCaptureFixture) -> None:
-    """FMI 3 Binary variables and non-Float arrays are not ports: each is named in a warning
+    """FMI 3 Binary variables and String arrays are not ports: each is named in a warning
     and in ``unsupported``; the rest of the FMU works."""
     import zipfile
 
@@ -95,8 +95,8 @@ def test_unsupported_variables_are_named_not_dropped(stair: dict, tmp_path: Path
         md = z.read("modelDescription.xml").decode()
     extra = ('<Binary name="blob" valueReference="3" causality="output" variability="discrete" initial="exact">'
              '<Start value="00"/></Binary>'
-             '<Int32 name="counts" valueReference="4" causality="output" variability="discrete" initial="exact" start="0">'
-             '<Dimension start="3"/></Int32>')
+             '<String name="counts" valueReference="4" causality="output" variability="discrete" initial="exact">'
+             '<Dimension start="3"/><Start value="a"/><Start value="b"/><Start value="c"/></String>')
     md = md.replace("</ModelVariables>", extra + "</ModelVariables>")
     md = md.replace('<Output valueReference="2" dependencies=""/>',
                     '<Output valueReference="2" dependencies=""/><Output valueReference="3" dependencies=""/>'
@@ -109,5 +109,5 @@ def test_unsupported_variables_are_named_not_dropped(stair: dict, tmp_path: Path
         comp = FMUComponent(path)
     assert set(comp.ports) == {"t_stop", "counter"}
     assert [u.split(" ")[0] for u in comp.unsupported] == ["blob", "counts"]
-    assert "Binary" in comp.unsupported[0] and "Int32 array" in comp.unsupported[1]
+    assert "Binary" in comp.unsupported[0] and "String arrays" in comp.unsupported[1]
     assert "'blob'" in caplog.text and "'counts'" in caplog.text

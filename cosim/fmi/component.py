@@ -19,7 +19,11 @@ Mapping
   ports listed.
 * FMI 2 scalars ``name[0] .. name[n-1]`` (or ``name[i,j]``) of one causality are regrouped
   into one array port ``name`` when ``group_arrays`` (how :mod:`cosim.fmi.export` flattens
-  array ports), FMI 3 array variables (``Dimension``) are array ports.
+  array ports), FMI 3 array variables (``Dimension``) are array ports: of every numeric
+  type and Boolean, as Real arrays of the values (exact for integers up to 2**53; a value
+  set that is not a whole number in the type's range, or 0/1 for Boolean, is refused
+  naming the port).  String arrays, Binary and Clock variables are not ports: each is named
+  in a warning and in ``FMUComponent.unsupported``.
 
 Value access is batched: :meth:`FMUComponent.make_getter` / :meth:`make_setter` precompute
 one value-reference array and one value buffer per FMI type and call the shared library
@@ -113,13 +117,42 @@ def _parse_start(text: Any, vtype: VarType, shape: tuple[int, ...]) -> Any:
     if vtype is VarType.STRING:
         return str(text)
     if shape:
-        vals = np.array([float(v) for v in str(text).split()], dtype=float)
+        vals = np.array([_BOOL_TEXT.get(v.lower(), v) for v in str(text).split()], dtype=float)
         return np.array(np.broadcast_to(vals, (math.prod(shape),)).reshape(shape)) if vals.size == 1 else vals.reshape(shape)
     if vtype is VarType.REAL:
         return float(text)
     if vtype is VarType.BOOLEAN:
         return str(text).strip().lower() in ("true", "1")
     return int(text)
+
+
+_BOOL_TEXT = {"true": 1.0, "false": 0.0}
+
+
+def _array_converter(ctype: Any, where: Callable[[], str]) -> Callable[[np.ndarray], list[Any]]:
+    """Flat float array -> list for a ctypes buffer of ``ctype``; integer and Boolean types
+    check that every value is a whole number (0 or 1) in the type's range."""
+    if ctype in (ctypes.c_double, ctypes.c_float):
+        return lambda flat: flat.tolist()
+    if ctype is ctypes.c_bool:
+        def to_bool(flat: np.ndarray) -> list[Any]:
+            if not np.all((flat == 0) | (flat == 1)):
+                raise ValueError(f"{where()}: expected 0/1 (Boolean array), got {flat.tolist()}")
+            return [bool(x) for x in flat]
+
+        return to_bool
+    bits = 8 * ctypes.sizeof(ctype)
+    signed = ctype(-1).value == -1
+    lo, hi = (-(2 ** (bits - 1)), 2 ** (bits - 1) - 1) if signed else (0, 2 ** bits - 1)
+
+    def to_int(flat: np.ndarray) -> list[Any]:
+        ints = [int(x) for x in flat] if np.all(np.isfinite(flat)) else None
+        if ints is None or any(i != x or not lo <= i <= hi for i, x in zip(ints, flat)):
+            raise ValueError(f"{where()}: expected whole numbers in {lo}..{hi} ({ctype.__name__[2:]} array), "
+                             f"got {flat.tolist()}")
+        return ints
+
+    return to_int
 
 
 def _num(text: Any) -> float | None:
@@ -206,8 +239,8 @@ class FMUComponent(Component):
             why = None
             if v.type not in table:
                 why = f"its type {v.type} has no port type"  # Binary, Clock
-            elif not v2 and v.shape and table[v.type][0] != "Real":
-                why = f"ports may only be Real arrays, it is a {v.type} array"
+            elif not v2 and v.shape and table[v.type][0] == "String":
+                why = "String arrays have no port type"
             if why is not None:
                 # left out, loudly: the master cannot connect or record it
                 self.unsupported.append(f"{v.name} ({v.causality}): {why}")
@@ -244,7 +277,9 @@ class FMUComponent(Component):
         for _, name, members, shape in entries:
             v = members[0]
             vtype_name, kind, ctype = table[v.type]
-            vtype = VarType(vtype_name)
+            # FMI 3 arrays of any numeric type and Boolean are Real array ports (the values
+            # as floats: exact for every integer up to 2**53); the setter checks and converts
+            vtype = VarType.REAL if shape else VarType(vtype_name)
             if len(members) > 1:
                 start = np.array([_parse_start(m.start, vtype, ()) for m in members], dtype=float).reshape(shape)
             else:
@@ -715,15 +750,18 @@ class FMUComponent(Component):
 
                 return set_reals
 
+            convert = {pos: _array_converter(ctype, lambda pos=pos: f"{self._who()}.{names[pos]}")
+                       for pos, _, _, shape, _ in slots if shape}
+
             def put(values: Sequence[Any], fn: Any = fn, args: tuple = args, buf: Any = buf, fname: str = fname,
-                    slots: list = slots, kind: str = kind) -> None:
+                    slots: list = slots, kind: str = kind, convert: dict = convert) -> None:
                 for pos, off, count, shape, vtype in slots:
                     v = values[pos]
                     if shape:
                         arr = np.asarray(v, dtype=float)
                         if arr.shape != shape:
                             raise ValueError(f"{self._who()}.{names[pos]}: expected shape {shape}, got {arr.shape}")
-                        buf[off:off + count] = arr.reshape(-1).tolist()
+                        buf[off:off + count] = convert[pos](arr.reshape(-1))
                         if names[pos] in self._input_cache:
                             self._input_cache[names[pos]][...] = arr
                     elif vtype is VarType.STRING:
