@@ -1,6 +1,7 @@
 """The step-rejection fixtures: the C FMU "Picky" (FMI 2 and 3, tests/fixtures/picky) and its
 native twin :class:`Lag`, both a first-order lag that refuses steps above ``h_max``, and
-:class:`Ramp`, a source whose output is the time."""
+:class:`Ramp`, a source whose output is the time; :func:`build_fixture_fmu` builds any of
+the C fixtures."""
 
 from __future__ import annotations
 
@@ -74,24 +75,31 @@ class Ramp(Component):
         self.u = t + h
 
 
-def build_picky_fmu(dest: Path, version: int) -> Path:
-    """Compile tests/fixtures/picky/picky<version>.c into ``dest``/picky_fmi<version>.fmu."""
+def build_fixture_fmu(source: Path, model_description: Path, identifier: str, version: int, fmu: Path) -> Path:
+    """Compile one C file of tests/fixtures against fmpy's FMI headers and zip it with its
+    model description into ``fmu`` (binary named ``identifier``, FMI 2 or 3 layout)."""
     cc = shutil.which("cc") or shutil.which("gcc")
     if cc is None:
-        raise RuntimeError("no C compiler (cc/gcc) on PATH; the Picky FMU fixture needs one")
-    dest.mkdir(parents=True, exist_ok=True)
-    so = dest / f"Picky{version}.so"
-    # -ffp-contract=off: no fused multiply-add, so C rounds as Python does (Lag is its twin)
+        raise RuntimeError(f"no C compiler (cc/gcc) on PATH; the {identifier} FMU fixture needs one")
+    fmu.parent.mkdir(parents=True, exist_ok=True)
+    so = fmu.with_suffix(".so")
+    # -ffp-contract=off: no fused multiply-add, so C rounds as Python does (for native twins)
     cmd = [cc, "-shared", "-fPIC", "-O2", "-ffp-contract=off", "-Wall", "-Werror=implicit-function-declaration",
-           f"-I{fmi2_headers()}", "-o", str(so), str(PICKY_DIR / f"picky{version}.c")]
+           f"-I{fmi2_headers()}", "-o", str(so), str(source)]
     proc = subprocess.run(cmd, capture_output=True, text=True)
     if proc.returncode != 0:
-        raise RuntimeError(f"compiling the Picky FMU failed:\n{' '.join(cmd)}\n{proc.stderr}")
-    fmu = dest / f"picky_fmi{version}.fmu"
+        raise RuntimeError(f"compiling the {identifier} FMU failed:\n{' '.join(cmd)}\n{proc.stderr}")
+    platform = "linux64" if version == 2 else "x86_64-linux"
     with zipfile.ZipFile(fmu, "w", zipfile.ZIP_DEFLATED) as z:
-        z.write(PICKY_DIR / f"md{version}.xml", "modelDescription.xml")
-        z.write(so, "binaries/linux64/Picky.so" if version == 2 else "binaries/x86_64-linux/Picky.so")
+        z.write(model_description, "modelDescription.xml")
+        z.write(so, f"binaries/{platform}/{identifier}.so")
     return fmu
+
+
+def build_picky_fmu(dest: Path, version: int) -> Path:
+    """tests/fixtures/picky/picky<version>.c as ``dest``/picky_fmi<version>.fmu."""
+    return build_fixture_fmu(PICKY_DIR / f"picky{version}.c", PICKY_DIR / f"md{version}.xml", "Picky", version,
+                             dest / f"picky_fmi{version}.fmu")
 
 
 def lag_system(lag: Any, name: str = "lag") -> Any:

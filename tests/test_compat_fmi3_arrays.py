@@ -9,9 +9,6 @@ Boolean) is refused naming the port.  Results are compared with a hand-written f
 
 from __future__ import annotations
 
-import shutil
-import subprocess
-import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -19,7 +16,7 @@ import pytest
 
 from cosim import FMUComponent
 from cosim.ports import VarType
-from fmu_helpers import fmi2_headers
+from fmu_picky import build_fixture_fmu
 
 DIR = Path(__file__).parent / "fixtures" / "arrays3"
 TYPES = ["Float32", "Int8", "UInt8", "Int16", "UInt16", "Int32", "UInt32", "Int64", "UInt64", "Boolean"]
@@ -34,19 +31,8 @@ GAIN = [1, -1, 1]
 
 @pytest.fixture(scope="module")
 def fmu(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    cc = shutil.which("cc") or shutil.which("gcc")
-    if cc is None:
-        pytest.fail("no C compiler (cc/gcc) on PATH; the Arrays3 FMU fixture needs one")
-    d = tmp_path_factory.mktemp("arrays3")
-    so = d / "Arrays3.so"
-    cmd = [cc, "-shared", "-fPIC", "-O2", "-Wall", f"-I{fmi2_headers()}", "-o", str(so), str(DIR / "arrays3.c")]
-    proc = subprocess.run(cmd, capture_output=True, text=True)
-    assert proc.returncode == 0, proc.stderr
-    path = d / "arrays3.fmu"
-    with zipfile.ZipFile(path, "w") as z:
-        z.write(DIR / "md3.xml", "modelDescription.xml")
-        z.write(so, "binaries/x86_64-linux/Arrays3.so")
-    return path
+    return build_fixture_fmu(DIR / "arrays3.c", DIR / "md3.xml", "Arrays3", 3,
+                             tmp_path_factory.mktemp("arrays3") / "arrays3.fmu")
 
 
 def test_every_numeric_and_boolean_array_is_a_port(fmu: Path) -> None:
