@@ -24,7 +24,9 @@ Two options, off by default (``Jacobi(rollback=..., iteration=...)``, the same f
   fmi2GetFMUstate / fmi3GetFMUState).  If a component refuses the step
   (:class:`~cosim.errors.StepRejected`, an FMU's Discard) or, after it, reports
   ``step_error() > 1``, every component is restored (``set_state``) and the step is
-  retaken as two halves, each of which may be halved again, up to ``max_halvings`` times.
+  retaken as two halves, each of which may be halved again, up to ``max_halvings`` times
+  (with iterative coupling on as well, a step whose iteration does not converge is
+  retaken in halves too).
   Substep times come from integer counters, ``t = t0 + n h + k (h / 2^d)``; the next macro
   step is again on the nominal grid.  Outputs are propagated between substeps, and the
   observers see the macro points only.
@@ -52,7 +54,7 @@ import numpy as np
 
 from .component import Component
 from .coupling import Interface, InterfaceIteration, iterate
-from .errors import ParameterError, StepRejected, StopRequested
+from .errors import ConvergenceError, ParameterError, StepRejected, StopRequested
 from .plan import Plan
 
 __all__ = ["Algorithm", "Jacobi", "GaussSeidel", "Rollback", "ALGORITHMS", "make_algorithm"]
@@ -83,6 +85,10 @@ class Algorithm(Protocol):
     def step(self, n: int, t: float) -> None:
         """Advance every component due at macro step n from t_n = t; on return the components
         are at t_{n+1} (slow ones ahead) and the plan's extrapolators updated."""
+
+    # optional: ``attach(components, connections)``, called once right after ``bind`` with
+    # the set-up components (what state restoring or an interface iteration needs), and
+    # ``stats() -> dict``, stored in the run's metadata as ``step_control`` when not empty
 
 
 def _note_stop(first: StopRequested | None, exc: StopRequested, name: str) -> StopRequested:
@@ -161,11 +167,13 @@ class Jacobi:
         finally:
             self.current[0] = "(master)"
 
-    def _span(self, t: float, k: int, d: int) -> None:
-        """Advance over the k-th of the 2**d parts of the macro step starting at t."""
+    def _span(self, t: float, k: int, d: int, saved: bool = False) -> None:
+        """Advance over the k-th of the 2**d parts of the macro step starting at t
+        (``saved``: the components were just restored to the state saved at its start)."""
         dt = self.h * 0.5 ** d
         ts = t + k * dt  # t = t0 + n h from the master's counter; k dt is exact (dt = h / 2^d)
-        self._save()
+        if not saved:
+            self._save()
         try:
             self._attempt(ts, dt)
             self.substeps += 1
@@ -179,7 +187,7 @@ class Jacobi:
                                    "step", time=ts, log=exc.log) from exc
             self.rejected.append((ts, dt, exc.component))
         self._restore()
-        self._span(t, 2 * k, d + 1)
+        self._span(t, 2 * k, d + 1, saved=True)
         self.current[0] = "(master)"
         self.propagate()
         self._span(t, 2 * k + 1, d + 1)
@@ -203,8 +211,14 @@ class Jacobi:
 
             x0 = interface.get()
             self._floor = interface.scales(x0) if self._floor is None else np.maximum(self._floor, interface.scales(x0))
-            x, n_iter = iterate(response, x0, self.iteration, interface,
-                                f"step iteration from t = {t:.9g} s (h = {h:.6g} s)", floor=self._floor)
+            try:
+                x, n_iter = iterate(response, x0, self.iteration, interface,
+                                    f"step iteration from t = {t:.9g} s (h = {h:.6g} s)", floor=self._floor)
+            except ConvergenceError as exc:
+                if self.rollback is None:
+                    raise
+                # with step rejection, a step that does not converge is retaken smaller
+                raise StepRejected(exc.component, exc.message, time=t) from exc
             self.max_iterations = max(self.max_iterations, n_iter)
         if self.rollback is not None:
             for name, comp in self._estimators:

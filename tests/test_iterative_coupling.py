@@ -59,13 +59,13 @@ def split_system() -> System:
     return system
 
 
-def monolithic(n_steps: int) -> np.ndarray:
+def monolithic(n_steps: int, h: float = H) -> np.ndarray:
     """Backward Euler of y = (x_a, v_a, x_b, v_b): (I - h A) y_{n+1} = y_n."""
     A = np.array([[0, 1, 0, 0],
                   [-K / M_A, -C / M_A, K / M_A, C / M_A],
                   [0, 0, 0, 1],
                   [K / M_B, C / M_B, -K / M_B, -C / M_B]])
-    step = np.linalg.inv(np.eye(4) - H * A)
+    step = np.linalg.inv(np.eye(4) - h * A)
     y = np.array([X_A0, 0.0, X_B0, 0.0])
     out = [y]
     for _ in range(n_steps):
@@ -126,3 +126,19 @@ def test_iteration_limit_is_a_convergence_error_naming_ports() -> None:
     with pytest.raises(ConvergenceError) as info:
         _run(Jacobi(iteration=InterfaceIteration(method="fixed-point", relaxation=1.0, max_iter=5)))
     assert "step iteration from t = 0 s" in str(info.value) and info.value.ports
+
+
+def test_with_rollback_a_step_that_does_not_converge_is_halved() -> None:
+    # plain substitution diverges at h; with step rejection the step is halved until the
+    # iteration contracts (k h^2 (1/m_a + 1/m_b) < 1 needs h < 1.3 ms: four halvings)
+    from cosim.algorithm import Rollback
+
+    spec = InterfaceIteration(method="fixed-point", relaxation=1.0, max_iter=40, tol=1e-10)
+    result = split_system().run(0.05, H, record=RECORD, progress=False,
+                                scheme=Jacobi(iteration=spec, rollback=Rollback(max_halvings=6)))
+    control = result.metadata["step_control"]
+    # every one of the 5 steps: rejected at h, h/2, h/4, h/8 (1 + 2 + 4 + 8), taken as 16 x h/16
+    assert control["rejected_steps"] == 75 and control["substeps"] == 80
+    assert control["smallest_step"] == H / 16
+    got = np.column_stack([np.asarray(result[r]) for r in RECORD])
+    assert _rel(got, monolithic(80, H / 16)[::16]) < 1e-8
