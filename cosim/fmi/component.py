@@ -19,7 +19,11 @@ Mapping
   ports listed.
 * FMI 2 scalars ``name[0] .. name[n-1]`` (or ``name[i,j]``) of one causality are regrouped
   into one array port ``name`` when ``group_arrays`` (how :mod:`cosim.fmi.export` flattens
-  array ports), FMI 3 array variables (``Dimension``) are array ports.
+  array ports), FMI 3 array variables (``Dimension``) are array ports: of every numeric
+  type and Boolean, as Real arrays of the values (exact for integers up to 2**53; a value
+  set that is not a whole number in the type's range, or 0/1 for Boolean, is refused
+  naming the port).  String arrays, Binary and Clock variables are not ports: each is named
+  in a warning and in ``FMUComponent.unsupported``.
 
 Value access is batched: :meth:`FMUComponent.make_getter` / :meth:`make_setter` precompute
 one value-reference array and one value buffer per FMI type and call the shared library
@@ -32,7 +36,10 @@ The FMU's log messages are captured through the logger callback (kept, last 500,
 component; forwarded to the ``cosim.fmu`` Python logger at or above ``log_level``).  An FMI
 status Warning is a Python ``logging`` warning; Discard, Error and Fatal raise
 :class:`~cosim.errors.ComponentError` naming the component, the FMU file and the FMI
-function that failed, with the FMU's own log lines in ``log``.  An FMU that asks to end
+function that failed, with the FMU's own log lines in ``log`` (a Discard from doStep as its
+subclass :class:`~cosim.errors.StepRejected`, which a run with step rejection answers by
+restoring every state and retaking the step in halves; FMU states are saved with
+fmi2GetFMUstate / fmi3GetFMUState, refreshed in place by :meth:`FMUComponent.update_state`).  An FMU that asks to end
 the run (FMI 2: Discard from fmi2DoStep with ``fmi2GetBooleanStatus(fmi2Terminated)``
 true; FMI 3: ``terminateSimulation`` from fmi3DoStep) makes :meth:`FMUComponent.do_step`
 raise :class:`~cosim.errors.StopRequested` with the time up to which its results are
@@ -57,7 +64,7 @@ import attrs
 import numpy as np
 
 from ..component import Component
-from ..errors import ComponentError, ParameterError, StopRequested
+from ..errors import ComponentError, ParameterError, StepRejected, StopRequested
 from ..ports import Causality, Port, Variability, VarType
 from . import fmi2, fmi3
 from .model import ModelDescription, Variable, read_model
@@ -110,13 +117,42 @@ def _parse_start(text: Any, vtype: VarType, shape: tuple[int, ...]) -> Any:
     if vtype is VarType.STRING:
         return str(text)
     if shape:
-        vals = np.array([float(v) for v in str(text).split()], dtype=float)
+        vals = np.array([_BOOL_TEXT.get(v.lower(), v) for v in str(text).split()], dtype=float)
         return np.array(np.broadcast_to(vals, (math.prod(shape),)).reshape(shape)) if vals.size == 1 else vals.reshape(shape)
     if vtype is VarType.REAL:
         return float(text)
     if vtype is VarType.BOOLEAN:
         return str(text).strip().lower() in ("true", "1")
     return int(text)
+
+
+_BOOL_TEXT = {"true": 1.0, "false": 0.0}
+
+
+def _array_converter(ctype: Any, where: Callable[[], str]) -> Callable[[np.ndarray], list[Any]]:
+    """Flat float array -> list for a ctypes buffer of ``ctype``; integer and Boolean types
+    check that every value is a whole number (0 or 1) in the type's range."""
+    if ctype in (ctypes.c_double, ctypes.c_float):
+        return lambda flat: flat.tolist()
+    if ctype is ctypes.c_bool:
+        def to_bool(flat: np.ndarray) -> list[Any]:
+            if not np.all((flat == 0) | (flat == 1)):
+                raise ValueError(f"{where()}: expected 0/1 (Boolean array), got {flat.tolist()}")
+            return [bool(x) for x in flat]
+
+        return to_bool
+    bits = 8 * ctypes.sizeof(ctype)
+    signed = ctype(-1).value == -1
+    lo, hi = (-(2 ** (bits - 1)), 2 ** (bits - 1) - 1) if signed else (0, 2 ** bits - 1)
+
+    def to_int(flat: np.ndarray) -> list[Any]:
+        ints = [int(x) for x in flat] if np.all(np.isfinite(flat)) else None
+        if ints is None or any(i != x or not lo <= i <= hi for i, x in zip(ints, flat)):
+            raise ValueError(f"{where()}: expected whole numbers in {lo}..{hi} ({ctype.__name__[2:]} array), "
+                             f"got {flat.tolist()}")
+        return ints
+
+    return to_int
 
 
 def _num(text: Any) -> float | None:
@@ -203,8 +239,8 @@ class FMUComponent(Component):
             why = None
             if v.type not in table:
                 why = f"its type {v.type} has no port type"  # Binary, Clock
-            elif not v2 and v.shape and table[v.type][0] != "Real":
-                why = f"ports may only be Real arrays, it is a {v.type} array"
+            elif not v2 and v.shape and table[v.type][0] == "String":
+                why = "String arrays have no port type"
             if why is not None:
                 # left out, loudly: the master cannot connect or record it
                 self.unsupported.append(f"{v.name} ({v.causality}): {why}")
@@ -241,7 +277,9 @@ class FMUComponent(Component):
         for _, name, members, shape in entries:
             v = members[0]
             vtype_name, kind, ctype = table[v.type]
-            vtype = VarType(vtype_name)
+            # FMI 3 arrays of any numeric type and Boolean are Real array ports (the values
+            # as floats: exact for every integer up to 2**53); the setter checks and converts
+            vtype = VarType.REAL if shape else VarType(vtype_name)
             if len(members) > 1:
                 start = np.array([_parse_start(m.start, vtype, ()) for m in members], dtype=float).reshape(shape)
             else:
@@ -450,6 +488,9 @@ class FMUComponent(Component):
         self._step_gen += 1
         assert self._step is not None, "do_step before setup"
         status, stop, last = self._step(t, h)
+        if status == 2 and not stop:
+            raise StepRejected(self._label(), f"FMU {self.path.name}: {self._fname('DoStep')} failed with status Discard "
+                               f"(the step from t = {t:.9g} s by h = {h:.6g} s was refused)", time=t, log=list(self.log))
         if status:
             self._check(self._fname("DoStep"), status)
         if stop:
@@ -492,6 +533,22 @@ class FMUComponent(Component):
             raise NotImplementedError(
                 f"{self._who()}: the FMU does not support getFMUstate/setFMUstate (canGetAndSetFMUstate is false)"
             )
+
+    @property
+    def can_get_state(self) -> bool:
+        """Whether the model description says canGetAndSetFMUstate (FMI 3: ...FMUState)."""
+        return self.model_description.can_get_and_set_state
+
+    def update_state(self, state: FMUState) -> FMUState:
+        """Overwrite ``state`` (from this instance's :meth:`get_state`) with the current FMU
+        state, reusing its memory (fmi2GetFMUstate / fmi3GetFMUState on an existing state)."""
+        self._require_instance("update_state")
+        self._require_state_support()
+        if not isinstance(state, FMUState) or state not in self._states:
+            raise ValueError(f"{self._who()}: update_state needs a state returned by this instance's get_state()")
+        assert self._binding is not None
+        state.handle = self._call(self._fname("GetFMUstate"), self._binding.get_state, state.handle)
+        return state
 
     def get_state(self) -> FMUState:
         self._require_instance("get_state")
@@ -693,15 +750,18 @@ class FMUComponent(Component):
 
                 return set_reals
 
+            convert = {pos: _array_converter(ctype, lambda pos=pos: f"{self._who()}.{names[pos]}")
+                       for pos, _, _, shape, _ in slots if shape}
+
             def put(values: Sequence[Any], fn: Any = fn, args: tuple = args, buf: Any = buf, fname: str = fname,
-                    slots: list = slots, kind: str = kind) -> None:
+                    slots: list = slots, kind: str = kind, convert: dict = convert) -> None:
                 for pos, off, count, shape, vtype in slots:
                     v = values[pos]
                     if shape:
                         arr = np.asarray(v, dtype=float)
                         if arr.shape != shape:
                             raise ValueError(f"{self._who()}.{names[pos]}: expected shape {shape}, got {arr.shape}")
-                        buf[off:off + count] = arr.reshape(-1).tolist()
+                        buf[off:off + count] = convert[pos](arr.reshape(-1))
                         if names[pos] in self._input_cache:
                             self._input_cache[names[pos]][...] = arr
                     elif vtype is VarType.STRING:

@@ -12,7 +12,7 @@ import weakref
 from collections.abc import Callable
 from typing import Any
 
-from .model import ModelDescription
+from .model import ModelDescription, raw_function
 
 __all__ = ["Fmi2Binding", "TYPES"]
 
@@ -110,7 +110,7 @@ class Fmi2Binding:
         self.slave.exitInitializationMode()
 
     def raw(self, suffix: str) -> Any:
-        return self.slave._functions[f"fmi2{suffix}"]
+        return raw_function(self.slave, f"fmi2{suffix}")
 
     @staticmethod
     def value_args(handle: Any, vr_arr: Any, nvr: int, buf: Any, n_values: int) -> tuple:
@@ -144,8 +144,16 @@ class Fmi2Binding:
     def terminate(self) -> None:
         self.slave.terminate()
 
-    def get_state(self) -> Any:
-        return self.slave.getFMUstate()
+    def get_state(self, into: Any = None) -> Any:
+        """A new FMU state, or ``into`` (an earlier one) overwritten in place."""
+        if into is None:
+            return self.slave.getFMUstate()
+        status = raw_function(self.slave, "fmi2GetFMUstate")(self.handle, ctypes.byref(into))
+        if status > 1:
+            from fmpy.fmi1 import FMICallException
+
+            raise FMICallException(function="fmi2GetFMUstate", status=status)
+        return into
 
     def set_state(self, handle: Any) -> None:
         self.slave.setFMUstate(handle)
