@@ -24,8 +24,10 @@ import numpy as np
 
 from cosim.component import Component, component
 from cosim.errors import ParameterError
-from cosim.ports import Causality, finite, input_port, non_negative, output_port, parameter, positive
+from cosim.ports import Causality, finite, in_range, input_port, non_negative, output_port, parameter, positive
+from components.pile import DENSITY, GRAVITY, POISSON_RATIO, YOUNGS_MODULUS
 from structural.checks import SpecError
+from structural.mesh1d import check_memory
 from structural.hammer_model import CasingSection, HammerLateral, HammerModel, HammerSpec, PointMass
 
 __all__ = [
@@ -52,6 +54,21 @@ def _alpha_range(instance: Any, attribute: attrs.Attribute, value: Any) -> None:
             f"{owner}: parameter {attribute.name!r} = {value!r} rad ({deg:.4g} deg) is invalid; "
             f"expected a value in [0, {hi:.6g}] rad, i.e. [0, {ALPHA_MAX_DEG:g}] degrees"
         )
+
+
+def _node_spacing(instance: Any, attribute: attrs.Attribute, value: Any) -> None:
+    """dz: positive, and the dense hammer model it makes (about six n x n float arrays for
+    n nodes) fits the memory bound; refused with the figure before anything is allocated."""
+    positive(instance, attribute, value)
+    names = ("L_R1", "L_R2", "L_R3", "L_H1", "L_H2")
+    length = sum(float(getattr(instance, n, 0.0)) if isinstance(getattr(instance, n, 0.0), (int, float)) else 0.0
+                 for n in names)
+    n = length / float(value) + 6
+    try:
+        check_memory(f"about {n:.3g} nodes", 6 * 8.0 * n * n, "use a larger dz (0.25 m converges)")
+    except SpecError as exc:
+        owner = getattr(instance, "instance_name", None) or type(instance).__name__
+        raise ParameterError(f"{owner}: parameter 'dz' = {value!r} m is invalid: {exc}") from None
 
 
 def _whole_positive(instance: Any, attribute: attrs.Attribute, value: Any) -> None:
@@ -90,21 +107,21 @@ class Hammer(Component):
     t_H1: float = parameter(0.029, unit="m", description="H1 wall (chosen: hammer 9.7 t)", validator=positive)
     t_H2: float = parameter(0.029, unit="m", description="H2 wall (chosen: hammer 9.7 t)", validator=positive)
     # anvil and interfaces (eq. 3.18, 3.20, 3.24; Table 4.4)
-    m_anvil: float = parameter(938.0, unit="kg", description="anvil mass", validator=positive)
-    k_A: float = parameter(57.8e9, unit="N/m", description="anvil stiffness (ram-anvil, anvil-follower)", validator=positive)
-    k_H: float = parameter(57.8e9, unit="N/m", description="casing shoulder-anvil stiffness", validator=positive)
+    m_anvil: float = parameter(938.0, unit="kg", description="anvil mass, 1 mg to 1000 t", validator=[positive, in_range(1e-6, 1e6)])
+    k_A: float = parameter(57.8e9, unit="N/m", description="anvil stiffness (ram-anvil, anvil-follower)", validator=in_range(0.0, 1e15, low_open=True))
+    k_H: float = parameter(57.8e9, unit="N/m", description="casing shoulder-anvil stiffness", validator=in_range(0.0, 1e15, low_open=True))
     anvil_height: float = parameter(0.2, unit="m", description="anvil height (lateral geometry only)", validator=non_negative)
     # material and gravity
-    E: float = parameter(2.1e11, unit="Pa", description="steel Young's modulus", validator=positive)
-    rho: float = parameter(7800.0, unit="kg/m3", description="steel density", validator=positive)
-    nu: float = parameter(0.29, unit="1", description="steel Poisson's ratio (Rayleigh-Love)", validator=non_negative)
-    g: float = parameter(9.81, unit="m/s2", description="gravitational acceleration", validator=non_negative)
+    E: float = parameter(2.1e11, unit="Pa", description="steel Young's modulus", validator=YOUNGS_MODULUS)
+    rho: float = parameter(7800.0, unit="kg/m3", description="steel density", validator=DENSITY)
+    nu: float = parameter(0.29, unit="1", description="steel Poisson's ratio (Rayleigh-Love)", validator=POISSON_RATIO)
+    g: float = parameter(9.81, unit="m/s2", description="gravitational acceleration", validator=GRAVITY)
     # blow (eq. 3.25) and lateral excitation (eq. 3.10)
-    E_blow: float = parameter(24e3, unit="J", description="blow energy (ram kinetic energy at impact)", validator=positive)
+    E_blow: float = parameter(24e3, unit="J", description="blow energy (ram kinetic energy at impact), up to 100 MJ", validator=in_range(0.0, 1e8, low_open=True))
     alpha: float = parameter(math.radians(1.0), unit="rad", description="out-of-verticality of the blow, 0-10 deg", validator=_alpha_range)
     azimuth: float = parameter(0.0, unit="rad", description="horizontal direction of the shear, from x to y", validator=finite)
     # numerics
-    dz: float = parameter(0.25, unit="m", description="target node spacing of ram and casing", validator=positive)
+    dz: float = parameter(0.25, unit="m", description="target node spacing of ram and casing", validator=_node_spacing)
     substeps: int = parameter(1, description="internal leapfrog steps per macro step", validator=_whole_positive)
     second_impact: bool = parameter(False, description="let the ram bounce freely after it left the anvil")
     rigid_ram: bool = parameter(False, description="ram as one rigid mass (verification)")

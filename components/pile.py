@@ -36,6 +36,8 @@ from cosim.component import Component, component
 from cosim.errors import ParameterError
 from cosim.ports import finite, in_range, input_port, non_negative, output_port, parameter, positive
 
+from structural.checks import SpecError
+from structural.mesh1d import BYTES_PER_NODE, check_memory, memory_limit
 from structural.pile_model import HammerInertia, PileGeometry, PileModel, PileSpec, WaterSpec
 from structural.sections import INCH, tube
 from structural.sleeve import SleeveGeometry
@@ -71,7 +73,37 @@ def _penetration_ok(instance: Any, attribute: Any, value: float) -> None:
         )
 
 
+#: the ranges material parameters share (hammer and pile: one rule each)
+YOUNGS_MODULUS = in_range(0.0, 1e13, low_open=True)  # Pa; diamond is 1.2e12
+DENSITY = in_range(1.0, 1e5)  # kg/m3; osmium is 2.3e4
+POISSON_RATIO = in_range(0.0, 0.5, high_open=True)  # 1; 0.5 is incompressible (singular)
+GRAVITY = in_range(0.0, 100.0)  # m/s2
+
+
+def _grid_fits(self: Any) -> bool:
+    """The grid the parameters ask for fits the memory bound (else the port shapes that
+    depend on it stay 1 until ``dz``'s validator reports the problem)."""
+    try:
+        n = (float(self.follower_length) + float(self.pile_length)) / float(self.dz)
+        return bool(n * BYTES_PER_NODE <= memory_limit())
+    except Exception:
+        return False
+
+
+def _grid_step(instance: Any, attribute: Any, value: float) -> None:
+    """dz: positive, and the grid it makes fits the memory bound (refused with the figure)."""
+    positive(instance, attribute, value)
+    length = float(getattr(instance, "follower_length", 0.0)) + float(getattr(instance, "pile_length", 0.0))
+    try:
+        check_memory(f"{length / value:.3g} elements", (length / value + 1) * BYTES_PER_NODE, "use a larger dz")
+    except SpecError as exc:
+        owner = getattr(instance, "instance_name", None) or type(instance).__name__
+        raise ParameterError(f"{owner}: parameter 'dz' = {value!r} m is invalid: {exc}") from None
+
+
 def _n_sleeve(self: Any) -> int:
+    if not _grid_fits(self):
+        return 1
     try:
         return len(_sleeve_idx(self))
     except Exception:  # invalid parameters: setup reports them properly
@@ -84,6 +116,8 @@ def _sleeve_idx(self: Any) -> np.ndarray:
 
 
 def _n_nodes(self: Any) -> int:
+    if not _grid_fits(self):
+        return 1
     try:
         return round((self.follower_length + self.pile_length) / float(self.dz)) + 1
     except Exception:
@@ -104,17 +138,17 @@ class Pile(Component):
     follower_diameter: float = parameter(36 * INCH, unit="m", description="follower outer diameter", validator=positive)
     follower_wall: float = parameter(2 * INCH, unit="m", description="follower wall thickness", validator=positive)
     penetration: float = parameter(40.0, unit="m", description="pile penetration below the mudline, 0 < p < pile_length", validator=_penetration_ok)
-    dz: float = parameter(0.5, unit="m", description="grid step; must divide pile and follower lengths", validator=positive)
+    dz: float = parameter(0.5, unit="m", description="grid step; must divide pile and follower lengths", validator=_grid_step)
     # ---------------------------------------------------------------- steel
-    E: float = parameter(2.1e11, unit="Pa", description="steel Young's modulus", validator=positive)
-    rho: float = parameter(7800.0, unit="kg/m3", description="steel density", validator=positive)
-    nu: float = parameter(0.29, unit="1", description="steel Poisson ratio (Rayleigh-Love inertia)", validator=in_range(0.0, 0.5, high_open=True))
-    g: float = parameter(9.81, unit="m/s2", description="gravitational acceleration", validator=non_negative)
+    E: float = parameter(2.1e11, unit="Pa", description="steel Young's modulus", validator=YOUNGS_MODULUS)
+    rho: float = parameter(7800.0, unit="kg/m3", description="steel density", validator=DENSITY)
+    nu: float = parameter(0.29, unit="1", description="steel Poisson ratio (Rayleigh-Love inertia)", validator=POISSON_RATIO)
+    g: float = parameter(9.81, unit="m/s2", description="gravitational acceleration", validator=GRAVITY)
     rotary_inertia: bool = parameter(True, description="Rayleigh-Love / Rayleigh rotary inertia terms on")
     # ---------------------------------------------------------------- soil
     soil_G: float = parameter(5.769e6, unit="Pa", description="soil shear modulus (0: no soil); must equal rho_s V_s^2 within 1 %", validator=non_negative)
-    soil_rho: float = parameter(1800.0, unit="kg/m3", description="soil density", validator=positive)
-    soil_nu: float = parameter(0.30, unit="1", description="soil Poisson ratio", validator=in_range(0.0, 0.5, high_open=True))
+    soil_rho: float = parameter(1800.0, unit="kg/m3", description="soil density", validator=DENSITY)
+    soil_nu: float = parameter(0.30, unit="1", description="soil Poisson ratio", validator=POISSON_RATIO)
     soil_Vs: float = parameter(56.6, unit="m/s", description="soil shear-wave velocity", validator=positive)
     soil_frequency: float = parameter(50.0, unit="Hz", description="frequency at which the Novak impedances are linearised", validator=positive)
     shaft_damping: bool = parameter(True, description="soil dashpots (shaft and tip) on")
@@ -122,7 +156,7 @@ class Pile(Component):
     tip_plugged: bool = parameter(False, description="tip disk radius: outer radius (plugged) instead of the annulus' equivalent radius")
     # ---------------------------------------------------------------- water
     water_depth: float = parameter(136.0, unit="m", description="water depth above the mudline", validator=non_negative)
-    rho_water: float = parameter(1025.0, unit="kg/m3", description="water density", validator=non_negative)
+    rho_water: float = parameter(1025.0, unit="kg/m3", description="water density", validator=in_range(0.0, 1e5))
     C_a: float = parameter(1.0, unit="1", description="added-mass coefficient of the outer water (C_M - 1)", validator=non_negative)
     internal_water: float = parameter(1.0, unit="1", description="fraction of the internal water moving laterally with the pile", validator=non_negative)
     buoyancy: bool = parameter(True, description="buoyant (reduced) weight in water")

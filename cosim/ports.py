@@ -34,6 +34,10 @@ __all__ = [
     "non_negative",
     "in_range",
     "finite",
+    "Range",
+    "declared_range",
+    "coerce",
+    "BOOL_WORDS",
     "PORT_KEY",
 ]
 
@@ -128,12 +132,177 @@ class Port:
         return [f"{self.name}[{','.join(map(str, idx))}]" for idx in np.ndindex(*self.shape)]
 
 
+# --------------------------------------------------------------------------- coercion
+#: the strings a Boolean parameter accepts (case-insensitive), and what they mean
+BOOL_WORDS = {"true": True, "false": False, "1": True, "0": False, "yes": True, "no": False}
+
+
+class _NotCoercible(Exception):
+    """Internal: ``value`` has no meaning as the declared type; ``valid`` says what would."""
+
+    def __init__(self, valid: str):
+        super().__init__(valid)
+        self.valid = valid
+
+
+def coerce(value: Any, vtype: VarType, shape: tuple[int, ...] | None = ()) -> Any:
+    """``value`` as the declared type and shape, by one rule for every parameter.
+
+    * Real: a real number (not a bool) or a string that parses as one (``"24e3"``);
+    * Integer: a whole number, or a string of one (``"3"``, ``"3.0"``);
+    * Boolean: ``True``/``False`` (also numpy's), ``0``/``1``, or one of the strings
+      true/false/1/0/yes/no in any case; never ``bool()`` of anything else;
+    * String: a string (or a path);
+    * a Real array: anything numpy reads as floats of exactly ``shape`` (no broadcasting:
+      a scalar for a shape-(3,) parameter is an error, not three copies).  ``shape=None``
+      (a shape that depends on other parameters) checks only that it is an array.
+
+    Raises ``_NotCoercible`` (turned into :class:`ParameterError` naming the owner by the
+    callers).  Non-finite numbers pass here; ranges are the validators' business.
+    """
+    if shape is None or shape:
+        if isinstance(value, (str, bytes, bool)) or value is None:
+            raise _NotCoercible(f"an array of numbers of shape {shape or '(n,)'}")
+        try:
+            arr = np.array(value, dtype=float)
+        except (TypeError, ValueError, OverflowError):
+            raise _NotCoercible(f"an array of numbers of shape {shape or '(n,)'}") from None
+        if (shape is None and arr.ndim == 0) or (shape and arr.shape != tuple(shape)):
+            raise _NotCoercible(f"an array of numbers of shape {shape or '(n,)'} (got shape {arr.shape})")
+        return arr
+    if vtype is VarType.REAL:
+        if isinstance(value, (bool, np.bool_)) or value is None:
+            raise _NotCoercible("a real number")
+        if isinstance(value, (int, float, np.integer, np.floating)):
+            return float(value)
+        if isinstance(value, str):
+            try:
+                return float(value.strip())
+            except ValueError:
+                raise _NotCoercible("a real number") from None
+        if isinstance(value, np.ndarray) and value.ndim == 0 and value.dtype.kind in "iuf":
+            return float(value)
+        raise _NotCoercible("a real number (a scalar)")
+    if vtype is VarType.INTEGER:
+        if isinstance(value, (bool, np.bool_)) or value is None:
+            raise _NotCoercible("a whole number")
+        if isinstance(value, (int, np.integer)):
+            return int(value)
+        v = value
+        if isinstance(v, str):
+            try:
+                v = float(v.strip())
+            except ValueError:
+                raise _NotCoercible("a whole number") from None
+        if isinstance(v, (float, np.floating)) and math.isfinite(v) and float(v).is_integer():
+            return int(v)
+        raise _NotCoercible("a whole number")
+    if vtype is VarType.BOOLEAN:
+        if isinstance(value, (bool, np.bool_)):
+            return bool(value)
+        if isinstance(value, (int, np.integer)) and value in (0, 1):
+            return bool(value)
+        if isinstance(value, str) and value.strip().lower() in BOOL_WORDS:
+            return BOOL_WORDS[value.strip().lower()]
+        raise _NotCoercible("True or False (or one of true/false/1/0/yes/no)")
+    if vtype is VarType.STRING:
+        if isinstance(value, str):
+            return value
+        if hasattr(value, "__fspath__"):
+            return str(value.__fspath__())
+        raise _NotCoercible("a string")
+    raise _NotCoercible(vtype.value)  # pragma: no cover - every VarType handled above
+
+
+def _soft_converter(vtype: VarType, shape: Any) -> Callable[[Any], Any]:
+    """attrs converter: the coerced value where the rule gives one, else the value unchanged
+    (the field's validator then raises, naming the component and parameter)."""
+    static = None if callable(shape) else tuple(shape)
+
+    def convert(value: Any) -> Any:
+        try:
+            return coerce(value, vtype, static)
+        except _NotCoercible:
+            return value
+
+    return convert
+
+
+def _typed(meta: "_PortMeta", user: Any) -> Callable:
+    """attrs validator: the value has the declared type and shape (coercing one assigned
+    directly after construction, so ``setup`` sees the same value the constructor would
+    have stored), lies in ``[min, max]`` where declared, then passes ``user``."""
+
+    def check(instance: Any, attribute: attrs.Attribute, value: Any) -> None:
+        shape = meta.shape(instance) if callable(meta.shape) else meta.shape
+        try:
+            coerced = coerce(value, meta.type, tuple(shape) if shape is not None else None)
+        except _NotCoercible as exc:
+            raise ParameterError(_bad(instance, attribute, value, exc.valid)) from None
+        if coerced is not value and not (isinstance(value, np.ndarray) and coerced.dtype == value.dtype
+                                          and np.array_equal(coerced, value, equal_nan=True)):
+            object.__setattr__(instance, attribute.name, coerced)
+        if meta.type in (VarType.REAL, VarType.INTEGER) and (meta.min is not None or meta.max is not None):
+            Range(-math.inf if meta.min is None else meta.min,
+                  math.inf if meta.max is None else meta.max)(instance, attribute, coerced)
+        if user is not None:
+            user(instance, attribute, coerced)
+
+    if isinstance(user, (list, tuple)):
+        checks = list(user)
+        user = lambda i, a, v: [c(i, a, v) for c in checks]  # noqa: E731
+        user.declared = checks  # type: ignore[attr-defined]
+    check.declared = getattr(user, "declared", user)  # type: ignore[attr-defined]  # for declared_range()
+    return check
+
+
 # --------------------------------------------------------------------------- validators
+@attrs.frozen
+class Range:
+    """attrs validator: every value finite and within ``low .. high`` (ends open or closed).
+
+    The range a parameter declares, in one place: the validator checks it, the error
+    message quotes it, :func:`declared_range` reads it back (for documentation and the
+    property tests).
+    """
+
+    low: float = -math.inf
+    high: float = math.inf
+    low_open: bool = False
+    high_open: bool = False
+
+    @property
+    def valid(self) -> str:
+        if self.low == -math.inf and self.high == math.inf:
+            return "a finite number"
+        if self.high == math.inf:
+            return f"a finite value {'>' if self.low_open else '>='} {self.low:g}"
+        if self.low == -math.inf:
+            return f"a finite value {'<' if self.high_open else '<='} {self.high:g}"
+        lb = "(" if self.low_open else "["
+        hb = ")" if self.high_open else "]"
+        return (f"a value in {lb}{self.low:g}, {self.high:g}{hb}, i.e. {'>' if self.low_open else '>='} "
+                f"{self.low:g} and {'<' if self.high_open else '<='} {self.high:g}")
+
+    def contains(self, value: Any) -> bool:
+        arr = np.asarray(value, dtype=float)
+        ok = bool(np.all(np.isfinite(arr)))
+        ok = ok and bool(np.all(arr > self.low if self.low_open else arr >= self.low))
+        return ok and bool(np.all(arr < self.high if self.high_open else arr <= self.high))
+
+    def __call__(self, instance: Any, attribute: attrs.Attribute, value: Any) -> None:
+        arr = _numbers(instance, attribute, value, self.valid)
+        if not self.contains(arr):
+            raise ParameterError(_bad(instance, attribute, value, self.valid))
+
+
 def _numbers(instance: Any, attribute: attrs.Attribute, value: Any, valid: str) -> np.ndarray:
     """``value`` as a float array; ParameterError for a non-number, or an array for a scalar port."""
+    if isinstance(value, (str, bool, np.bool_)) or value is None:
+        raise ParameterError(_bad(instance, attribute, value, valid))
     try:
         arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         raise ParameterError(_bad(instance, attribute, value, valid)) from None
     meta = attribute.metadata.get(PORT_KEY)
     if arr.ndim and meta is not None and meta.shape == ():
@@ -141,48 +310,41 @@ def _numbers(instance: Any, attribute: attrs.Attribute, value: Any, valid: str) 
     return arr
 
 
-def positive(instance: Any, attribute: attrs.Attribute, value: Any) -> None:
-    """attrs validator: strictly positive finite number (or array of them)."""
-    arr = _numbers(instance, attribute, value, "a finite value > 0")
-    if not (np.all(np.isfinite(arr)) and np.all(arr > 0)):
-        raise ParameterError(_bad(instance, attribute, value, "a finite value > 0"))
+#: attrs validator: strictly positive finite number (or array of them)
+positive = Range(0.0, math.inf, low_open=True)
+#: attrs validator: finite number >= 0 (or array of them)
+non_negative = Range(0.0, math.inf)
+#: attrs validator: finite number (or array of them)
+finite = Range()
 
 
-def non_negative(instance: Any, attribute: attrs.Attribute, value: Any) -> None:
-    """attrs validator: finite number >= 0 (or array of them)."""
-    arr = _numbers(instance, attribute, value, "a finite value >= 0")
-    if not (np.all(np.isfinite(arr)) and np.all(arr >= 0)):
-        raise ParameterError(_bad(instance, attribute, value, "a finite value >= 0"))
-
-
-def finite(instance: Any, attribute: attrs.Attribute, value: Any) -> None:
-    """attrs validator: finite number (or array of them)."""
-    if not np.all(np.isfinite(_numbers(instance, attribute, value, "a finite number"))):
-        raise ParameterError(_bad(instance, attribute, value, "a finite number"))
-
-
-def in_range(low: float, high: float, *, low_open: bool = False, high_open: bool = False) -> Callable:
+def in_range(low: float, high: float, *, low_open: bool = False, high_open: bool = False) -> Range:
     """attrs validator factory: ``low <= value <= high`` (ends open on request)."""
+    return Range(float(low), float(high), low_open, high_open)
 
-    def check(instance: Any, attribute: attrs.Attribute, value: Any) -> None:
-        lb = "(" if low_open else "["
-        hb = ")" if high_open else "]"
-        valid = f"a value in {lb}{low:g}, {high:g}{hb}"
-        arr = _numbers(instance, attribute, value, valid)
-        ok = np.all(np.isfinite(arr))
-        ok = ok and np.all(arr > low if low_open else arr >= low)
-        ok = ok and np.all(arr < high if high_open else arr <= high)
-        if not ok:
-            raise ParameterError(_bad(instance, attribute, value, valid))
 
-    return check
+def declared_range(field: attrs.Attribute) -> Range | None:
+    """The :class:`Range` a parameter field declares (its validator or its min/max), if any."""
+    meta = field.metadata.get(PORT_KEY)
+    v = getattr(field.validator, "declared", field.validator)
+    if isinstance(v, Range):
+        return v
+    ranges = [r for r in v if isinstance(r, Range)] if isinstance(v, (list, tuple)) else []
+    if ranges:  # several: their intersection
+        low = max(ranges, key=lambda r: (r.low, r.low_open))
+        high = min(ranges, key=lambda r: (r.high, not r.high_open))
+        return Range(low.low, high.high, low.low_open, high.high_open)
+    if meta is not None and (meta.min is not None or meta.max is not None):
+        return Range(-math.inf if meta.min is None else meta.min, math.inf if meta.max is None else meta.max)
+    return None
 
 
 def _bad(instance: Any, attribute: attrs.Attribute, value: Any, valid: str) -> str:
     meta = attribute.metadata.get(PORT_KEY)
     unit = f" {meta.unit}" if meta is not None and meta.unit else ""
     owner = getattr(instance, "instance_name", None) or type(instance).__name__
-    return f"{owner}: parameter {attribute.name!r} = {value!r}{unit} is invalid; expected {valid}"
+    shown = value if not isinstance(value, np.ndarray) else value.tolist()
+    return f"{owner}: parameter {attribute.name!r} = {shown!r}{unit} is invalid; expected {valid}"
 
 
 # --------------------------------------------------------------------------- field factories
@@ -264,6 +426,12 @@ def _field(
         max=max,
         depends_on=None if depends_on is None else tuple(depends_on),
     )
+    if causality is Causality.PARAMETER:
+        # one coercion rule and the declared type/shape/range check for every parameter
+        soft = _soft_converter(vtype, meta.shape if not callable(meta.shape) else meta.shape)
+        user_conv = converter
+        converter = soft if user_conv is None else (lambda v, _s=soft, _u=user_conv: _u(_s(v)))
+        validator = _typed(meta, validator)
     if callable(shape) or shape:
         def make(self: Any, _start: Any = start, _shape: Any = shape) -> np.ndarray:
             shp = _shape(self) if callable(_shape) else _shape

@@ -43,6 +43,7 @@ import scipy.sparse as sp
 
 from .checks import SpecError
 from .integrators import CentralDifference, stable_step
+from .mesh1d import check_memory
 from .rods import Rod, RodSection, mesh_rod
 from .sections import Material, Section, solid_circle, tube
 
@@ -200,7 +201,10 @@ class HammerModel:
         self.iR = nR - 1  # ram bottom (R3 end)
         self.iS = nR + self.casing.mesh.section_nodes[0][1]  # casing shoulder H1/H2
         self.iA = n - 1  # anvil
-        # small and block diagonal: dense matrices are the fastest here
+        # small and block diagonal: dense matrices are the fastest here (M, K, K_closed and
+        # the eigen-solver's copies: about six n x n arrays), so bound n before allocating
+        check_memory(f"{s.label}: hammer model with {n} nodes (dz = {s.dz:g} m)", 6 * 8.0 * n * n,
+                     "use a larger dz (the default 0.25 m converges, see docs/physics.md)")
         self.M = sp.block_diag([M_R, self.casing.M, sp.csr_matrix([[s.m_anvil]])]).toarray()
         self.K = sp.block_diag([K_R, self.casing.K, sp.csr_matrix((1, 1))]).toarray()
         self.f_g = np.concatenate([fg_R, self.casing.gravity_load(s.g), [s.m_anvil * s.g]])

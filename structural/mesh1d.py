@@ -18,7 +18,9 @@ import attrs
 import numpy as np
 import scipy.sparse as sp
 
-__all__ = ["ChainMesh", "chain_mesh", "uniform_mesh", "first_difference", "second_difference", "energy_matrix",
+from .checks import SpecError
+
+__all__ = ["ChainMesh", "chain_mesh", "check_memory", "memory_limit", "element_count", "uniform_mesh", "first_difference", "second_difference", "energy_matrix",
            "lump", "lump_window", "overlap"]
 
 
@@ -45,6 +47,48 @@ class ChainMesh:
         return np.asarray(values, float)[self.element_section]
 
 
+#: default memory bound (bytes) of one model; ``PILECOSIM_MEMORY_LIMIT`` (bytes) overrides it
+MEMORY_LIMIT = 2e9
+#: what a 1D chain model holds per node (vectors, sparse matrices, step caches), bytes
+BYTES_PER_NODE = 400.0
+
+
+def memory_limit() -> float:
+    """The bound :func:`check_memory` applies: ``PILECOSIM_MEMORY_LIMIT`` or :data:`MEMORY_LIMIT`."""
+    import os
+
+    try:
+        return float(os.environ.get("PILECOSIM_MEMORY_LIMIT", MEMORY_LIMIT))
+    except ValueError:
+        return MEMORY_LIMIT
+
+
+def _fmt_bytes(n: float) -> str:
+    for unit in ("B", "kB", "MB", "GB", "TB"):
+        if n < 1000 or unit == "TB":
+            return f"{n:.3g} {unit}"
+        n /= 1000
+    return f"{n:.3g} TB"  # pragma: no cover
+
+
+def check_memory(what: str, nbytes: float, hint: str) -> None:
+    """Refuse, before anything is allocated, a model whose estimated memory ``nbytes``
+    exceeds :func:`memory_limit` (SpecError quoting both figures and ``hint``)."""
+    limit = memory_limit()
+    if not (nbytes <= limit):  # also catches NaN/inf estimates
+        raise SpecError(f"{what} would need about {_fmt_bytes(nbytes)} of memory, above the limit of "
+                        f"{_fmt_bytes(limit)} (PILECOSIM_MEMORY_LIMIT); {hint}")
+
+
+def element_count(length: float, dz: float, what: str) -> int:
+    """``max(1, round(length / dz))``, refused (with the memory it would take) when the
+    count overflows or the mesh would not fit :func:`memory_limit`."""
+    n = length / dz
+    check_memory(f"{what}: {n:.3g} elements (length {length:g} m, dz = {dz:g} m)",
+                 (n + 1) * BYTES_PER_NODE, "use a larger dz")
+    return max(1, int(round(n)))
+
+
 def chain_mesh(lengths: Sequence[float], dz: float) -> ChainMesh:
     """Sections of the given lengths in a row, each uniformly divided into
     ``max(1, round(L_i / dz))`` elements (the spacing need not divide the lengths)."""
@@ -52,6 +96,11 @@ def chain_mesh(lengths: Sequence[float], dz: float) -> ChainMesh:
         raise ValueError("chain_mesh: a member needs at least one section")
     if not (math.isfinite(dz) and dz > 0):
         raise ValueError(f"chain_mesh: dz = {dz!r} m; expected a finite value > 0")
+    total = 0.0
+    for L in lengths:
+        total += L / dz if math.isfinite(L) and L > 0 else 0.0
+    check_memory(f"chain_mesh: {total:.3g} elements (dz = {dz:g} m)", (total + 1) * BYTES_PER_NODE,
+                 "use a larger dz")
     zs, ds, sec, bounds = [0.0], [], [], []
     node, z0 = 0, 0.0
     for i, L in enumerate(lengths):
@@ -74,6 +123,7 @@ def uniform_mesh(n_per_section: Sequence[int], dz: float) -> ChainMesh:
     (sections with zero elements are skipped)."""
     counts = [int(c) for c in n_per_section]
     n_el = sum(counts)
+    check_memory(f"uniform_mesh: {n_el} elements (dz = {dz:g} m)", (n_el + 1) * BYTES_PER_NODE, "use a larger dz")
     if n_el < 1:
         raise ValueError("uniform_mesh: at least one element needed")
     sec = np.concatenate([np.full(c, i, dtype=int) for i, c in enumerate(counts)])

@@ -155,7 +155,12 @@ def test_boolean_parameter_rejects_strings():
     from cosim import ParameterError
 
     p = DashpotPile()
-    with pytest.raises(ParameterError, match=r"DashpotPile: parameter 'settle' = 'false' .*True or False"):
-        p.set("settle", "false")  # a non-empty string would be truthy: settle silently on
+    # one rule: true/false/1/0/yes/no (any case) mean what they say; bool() of anything else
+    # (a non-empty string is truthy) would switch the option on silently
+    with pytest.raises(ParameterError, match=r"DashpotPile: parameter 'settle' = 'maybe' .*True or False"):
+        p.set("settle", "maybe")
+    for text, value in (("false", False), ("No", False), ("0", False), ("TRUE", True), ("yes", True)):
+        p.set("settle", text)
+        assert p.settle is value
     p.set("settle", False)
     assert p.settle is False
