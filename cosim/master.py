@@ -32,10 +32,15 @@ This module takes the system by its public attributes and imports neither
 
 from __future__ import annotations
 
+import contextlib
 import math
+import signal
+import threading
 import time as _time
 import warnings
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+
+import numpy as np
 from typing import Any
 
 from .algorithm import ALGORITHMS, Algorithm, make_algorithm
@@ -45,7 +50,9 @@ from .errors import ComponentError, ParameterError, StepSizeWarning, StopRequest
 from .metadata import run_metadata
 from .observers import Observer, ProgressBar, ResultRecorder, RunInfo, progress_wanted
 from .plan import Clock, Plan, compile_plan
-from .result import Result
+from .ports import VarType, coerce
+from .recorders import HDF5Recorder
+from .result import H5_SUFFIXES, Result
 
 __all__ = ["run_system", "Plan", "compile_plan", "SCHEMES"]
 
@@ -70,20 +77,8 @@ def run_system(
     """Run ``system`` (a :class:`~cosim.system.System`); see :meth:`System.run` and the module doc."""
     # ---------------------------------------------------------------- set-up checks
     algorithm = make_algorithm(scheme, f"system {system.name!r}")
-    if not (isinstance(step, (int, float)) and math.isfinite(step) and step > 0):
-        raise ParameterError(f"system {system.name!r}: step={step!r} s; use a finite step > 0")
-    span = float(stop_time) - float(start_time)
-    n_steps = round(span / step)
-    if span <= 0 or abs(n_steps * step - span) > 1e-6 * step:
-        raise ParameterError(
-            f"system {system.name!r}: stop_time - start_time = {span!r} s is not a whole number of steps "
-            f"h = {step!r} s ({span / step!r} steps); use stop_time = {start_time + max(n_steps, 1) * step!r} "
-            f"or a step that divides {span!r}"
-        )
-    if not isinstance(record_every, int) or record_every < 1:
-        raise ParameterError(f"system {system.name!r}: record_every={record_every!r}; use a whole number >= 1")
-    if isinstance(record, str):
-        record = [record]
+    step, start_time, stop_time, n_steps, record, record_every = check_run_arguments(
+        system.name, step, start_time, stop_time, record, record_every)
     if static_init is None:
         static_init = getattr(system, "static_init", None)
     elif static_init is True:
@@ -106,18 +101,15 @@ def run_system(
                 f"{name}: rate {rate} does not divide the {n_steps} macro steps of the run; "
                 f"choose a stop time that is a multiple of {rate} steps"
             )
-    for lim in system.step_limits:
-        if step > lim.h_max:
-            warnings.warn(
-                f"step h = {step:g} s is above the stability limit {lim.h_max:g} s: {lim.reason}",
-                StepSizeWarning,
-                stacklevel=3,
-            )
 
-    t0 = float(start_time)
-    h = float(step)
+    t0 = start_time
+    h = step
     clock = Clock()
-    recorder = ResultRecorder(record, record_every, check_finite)
+    if output is not None and str(output).lower().endswith(H5_SUFFIXES):
+        # streamed: every chunk on disk as the run goes, memory bounded by the chunk
+        recorder: Any = HDF5Recorder(output, record, record_every, check_finite)
+    else:
+        recorder = ResultRecorder(record, record_every, check_finite)
     watchers: list[Observer] = [recorder, *observers]
     if progress_wanted(progress):
         watchers.append(ProgressBar())
@@ -134,11 +126,19 @@ def run_system(
                 raise
             except (ValueError, KeyError) as exc:
                 raise ParameterError(f"{name}: {exc}") from exc
-            except Exception as exc:
+            except (Exception, SystemExit) as exc:  # a component's sys.exit() must not end the host
                 raise ComponentError(
                     name, f"setup failed: {type(exc).__name__}: {exc}", time=t0, log=getattr(exc, "log", ())
                 ) from exc
             set_up.append((name, comp))
+        # limits of the coupled system (a scenario's; a callable is evaluated now, with the
+        # parameters as they are after every --param and set_parameter)
+        for lim in system.step_limits:
+            h_max = lim.h_max(system) if callable(lim.h_max) else lim.h_max
+            reason = lim.reason(system) if callable(lim.reason) else lim.reason
+            if step > h_max:
+                warnings.warn(f"step h = {step:g} s is above the stability limit {h_max:g} s: {reason}",
+                              StepSizeWarning, stacklevel=3)
         for name, comp in comps.items():
             limit = comp.max_step()
             if h * system.rates[name] > limit:
@@ -188,7 +188,7 @@ def run_system(
                 current[0] = ex_name
                 fn(0)
             current[0] = "(master)"
-        except Exception as exc:
+        except (Exception, SystemExit) as exc:
             raise _wrap(current[0], exc, t0, "initialise") from exc
         for n in range(n_steps):
             t = t0 + n * h
@@ -199,16 +199,16 @@ def run_system(
                 step_algo(n, t)
             except StopRequested:
                 raise
-            except Exception as exc:
+            except (Exception, SystemExit) as exc:
                 raise _wrap(current[0], exc, t, "do_step") from exc
         n = n_steps
         t = t0 + n_steps * h
         clock.n = n_steps
         try:
             propagate()
-        except Exception as exc:
+            observe(n_steps, t)
+        except (Exception, SystemExit) as exc:
             raise _wrap(current[0], exc, t, "evaluate") from exc
-        observe(n_steps, t)
         metadata["status"] = "completed"
     except StopRequested as stop:
         try:
@@ -230,14 +230,16 @@ def run_system(
         metadata["status"] = "failed"
         metadata["error"] = str(exc)
     finally:
-        metadata["wall_time"] = _time.perf_counter() - wall0
-        for obs in watchers:
-            _quietly(obs.on_end, str(metadata["status"]), metadata, what="observer on_end")
-        for name, comp in comps.items():
-            _quietly(comp.terminate, what=f"{name}: terminate")
-    result = recorder.result(metadata)
-    if output is not None:
-        result.save(output)
+        with _interrupts_deferred():  # a second Ctrl-C must not lose what was recorded
+            metadata["wall_time"] = _time.perf_counter() - wall0
+            for obs in watchers:
+                _quietly(obs.on_end, str(metadata["status"]), metadata, what="observer on_end")
+            for name, comp in comps.items():
+                _quietly(comp.terminate, what=f"{name}: terminate")
+    with _interrupts_deferred():
+        result = recorder.result(metadata)
+        if output is not None and not getattr(recorder, "writes", None):
+            result.save(output)
     if failure is not None:
         failure.result = result  # type: ignore[attr-defined]
         raise failure
@@ -276,8 +278,87 @@ def _fan_out(hooks: Sequence[Any]) -> Any:
 def _quietly(fn: Any, *args: Any, what: str) -> None:
     try:
         fn(*args)
-    except Exception as exc:  # pragma: no cover - best effort on the way out
-        warnings.warn(f"{what} failed: {exc}", RuntimeWarning, stacklevel=3)
+    except (Exception, SystemExit) as exc:  # best effort on the way out
+        warnings.warn(f"{what} failed: {type(exc).__name__}: {exc}", RuntimeWarning, stacklevel=3)
+
+
+@contextlib.contextmanager
+def _interrupts_deferred() -> Iterator[None]:
+    """Hold SIGINT while a run ends (observers closed, result saved): a second Ctrl-C is
+    noted and warned about instead of breaking the save.  Only in the main thread."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    hits: list[int] = []
+    try:
+        previous = signal.signal(signal.SIGINT, lambda signum, frame: hits.append(signum))
+    except (ValueError, OSError):  # pragma: no cover - no signals here
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+        if hits:
+            warnings.warn("Ctrl-C while the run was ending: held until the result was saved",
+                          RuntimeWarning, stacklevel=3)
+
+
+#: more communication points than this is a mistake (a stop time in ms read as s, ...)
+MAX_STEPS = 10**9
+
+
+def check_run_arguments(name: str, step: Any, start_time: Any, stop_time: Any, record: Any,
+                        record_every: Any) -> tuple[float, float, float, int, list[str] | None, int]:
+    """The run arguments coerced by the parameters' rule (numbers also from numeric
+    strings, never from bools) and checked; ParameterError naming the argument, its value
+    and what would be valid."""
+    where = f"system {name!r}"
+
+    def number(label: str, value: Any) -> float:
+        try:
+            v = coerce(value, VarType.REAL)
+        except Exception:
+            raise ParameterError(f"{where}: {label}={value!r} is not a number; use a finite number of seconds") from None
+        if not math.isfinite(v):
+            raise ParameterError(f"{where}: {label}={value!r} s; use a finite number of seconds")
+        return v
+
+    h = number("step", step)
+    if not h > 0:
+        raise ParameterError(f"{where}: step={step!r} s; use a finite step > 0")
+    t0 = number("start_time", start_time)
+    t1 = number("stop_time", stop_time)
+    span = t1 - t0
+    if not (math.isfinite(span) and span > 0):
+        raise ParameterError(f"{where}: stop_time={stop_time!r} s is not after start_time={start_time!r} s; "
+                             f"use a stop time > {t0!r} s")
+    ratio = span / h
+    if not ratio <= MAX_STEPS:
+        raise ParameterError(f"{where}: stop_time - start_time = {span:g} s with step {h:g} s is {ratio:.3g} steps, "
+                             f"more than {MAX_STEPS:.0e}; use a larger step or an earlier stop time")
+    n_steps = round(ratio)
+    if n_steps < 1 or abs(n_steps * h - span) > 1e-6 * h:
+        raise ParameterError(
+            f"{where}: stop_time - start_time = {span!r} s is not a whole number of steps "
+            f"h = {h!r} s ({ratio!r} steps); use stop_time = {t0 + max(n_steps, 1) * h!r} "
+            f"or a step that divides {span!r}"
+        )
+    if isinstance(record_every, bool) or not isinstance(record_every, (int, np.integer)) or record_every < 1:
+        raise ParameterError(f"{where}: record_every={record_every!r}; use a whole number >= 1")
+    if isinstance(record, str):
+        record = [record]
+    if record is not None:
+        try:
+            record = list(record)
+        except TypeError:
+            raise ParameterError(f"{where}: record={record!r}; use a list of port names or glob patterns "
+                                 "such as 'pile.*'") from None
+        bad = [r for r in record if not isinstance(r, str) or not r.strip()]
+        if bad:
+            raise ParameterError(f"{where}: record entries {bad!r} are not port names; use strings such as "
+                                 "'pile.F_head' or glob patterns such as 'pile.*'")
+    return h, t0, t1, int(n_steps), record, int(record_every)
 
 
 def _wrap(component: str, exc: BaseException, t: float, phase: str) -> ComponentError:

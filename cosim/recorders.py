@@ -1,0 +1,261 @@
+"""Streaming, crash-safe recording to HDF5: :class:`HDF5Recorder`.
+
+The file is readable at every moment of a run, by MATLAB, pandas, HDFView or
+:meth:`cosim.Result.load` (lazily):
+
+* ``on_start`` creates it aside (``.<name>.part-<pid>``) holding the metadata (set-up,
+  parameters, package versions) with ``status = "running"`` and ``complete = False``, then
+  renames it over the target (atomic: the previous file is replaced by a valid new one,
+  never by a half-written one, and a stale "completed" file cannot survive a new run);
+* ``on_step`` fills a fixed-size chunk in memory (``chunk_rows`` rows, so the memory a run
+  takes is bounded by the chunk, not by its length) and appends it when full: datasets
+  resized, rows written, the attribute ``rows`` (how many rows are valid) updated, then the
+  file flushed to disk;
+* ``on_end`` appends the last partial chunk and writes the final status and metadata.
+
+A run killed (kill -9, power cut, out-of-memory kill) leaves a file whose ``rows``
+attribute counts every flushed row, ``complete = False`` and ``status = "running"``;
+:meth:`Result.load` reads that back and reports status ``"incomplete (killed or crashed
+while running)"``.
+
+Layout: ``/time`` (s), ``/series/<component.port>`` (first axis time; attributes
+``unit``, ``description``, ``vtype``), root attributes ``format = "pilecosim-result"``,
+``format_version``, ``rows``, ``complete``, ``status``, ``metadata`` (JSON).  Datasets are
+chunked along time and extensible; no compression by default (a killed run loses at most
+one chunk either way, and writing stays cheap).
+"""
+
+from __future__ import annotations
+
+import fnmatch
+import json
+import math
+import os
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .errors import ComponentError, ParameterError, WiringError
+from .observers import Observer, RunInfo, recordable_ports
+from .ports import Causality, VarType
+from .result import FORMAT, FORMAT_VERSION, Result, json_default
+
+__all__ = ["HDF5Recorder", "DEFAULT_CHUNK_BYTES"]
+
+#: a chunk of about this many bytes is buffered before it is appended (and flushed)
+DEFAULT_CHUNK_BYTES = 4_000_000
+
+_DTYPES = {VarType.REAL: np.float64, VarType.INTEGER: np.int64, VarType.BOOLEAN: np.bool_}
+
+
+def _h5py() -> Any:
+    try:
+        import h5py
+    except ImportError as exc:  # pragma: no cover - h5py is a dependency
+        raise ParameterError("writing .h5 results needs h5py: pip install 'h5py>=3.8'") from exc
+    return h5py
+
+
+class HDF5Recorder(Observer):
+    """Records every ``every``-th communication point to ``path`` as it goes.
+
+    ``patterns``: port names or globs (``None``: every scalar output), as for
+    :class:`~cosim.observers.ResultRecorder`; ``chunk_rows``: rows buffered per append
+    (default: about :data:`DEFAULT_CHUNK_BYTES` of data); ``check_finite``: a NaN or Inf on
+    a recorded port ends the run naming the port (the rows before it are in the file).
+    """
+
+    #: the master saves nothing itself when its recorder writes the output
+    writes = True
+
+    def __init__(self, path: str | Path, patterns: Sequence[str] | None = None, every: int = 1,
+                 check_finite: bool = True, chunk_rows: int | None = None):
+        self.path = Path(path)
+        self.patterns = list(patterns) if patterns is not None else None
+        self.every = every
+        self.check_finite = check_finite
+        self.chunk_rows = chunk_rows
+        self.file: Any = None
+        self.rows = 0  # rows recorded (flushed or buffered)
+        self.flushed = 0
+        self.metadata: dict[str, Any] = {}
+
+    # ------------------------------------------------------------------ observer calls
+    def on_start(self, run: RunInfo) -> None:
+        h5py = _h5py()
+        comps = run.components
+        every = recordable_ports(comps)
+        pats = self.patterns
+        unmatched = [p for p in pats or [] if not any(fnmatch.fnmatchcase(n, p) for n in every)]
+        if unmatched:
+            raise WiringError([f"record pattern {p!r} matches no port that can be recorded; known ports include "
+                               f"{', '.join(every[:10])}" + (" ..." if len(every) > 10 else "") for p in unmatched])
+        self.metadata = run.metadata
+        self.names: list[str] = []
+        self.shapes: list[tuple[int, ...]] = []
+        self.vtypes: list[VarType] = []
+        self.getters: list[Any] = []
+        self._counts: list[int] = []
+        units, descriptions = {}, {}
+        for cn, comp in comps.items():
+            chosen = []
+            for pn, port in comp.ports.items():
+                if port.type is VarType.STRING or port.causality is Causality.PARAMETER:
+                    continue
+                full = f"{cn}.{pn}"
+                take = (port.causality is Causality.OUTPUT and not port.is_array) if pats is None else \
+                    any(fnmatch.fnmatchcase(full, p) for p in pats)
+                if take:
+                    chosen.append(pn)
+                    self.names.append(full)
+                    self.shapes.append(tuple(port.shape))
+                    self.vtypes.append(port.type)
+                    units[full] = port.unit
+                    descriptions[full] = port.description
+            if chosen:
+                self.getters.append(comp.make_getter(chosen))
+                self._counts.append(len(chosen))
+        width = sum(math.prod(s) if s else 1 for s in self.shapes) + 1
+        if self.chunk_rows is None:
+            self.chunk_rows = int(max(16, min(65536, DEFAULT_CHUNK_BYTES // (8 * width))))
+        # no chunk longer than the run (HDF5 allocates whole chunks on disk)
+        self.chunk_rows = c = int(max(1, min(self.chunk_rows, run.n_steps // self.every + 2)))
+        # scalars share one float matrix (one store per row, as in ResultRecorder); arrays
+        # get their own buffers; per getter, where each value goes
+        self.scalar_idx = [j for j, s in enumerate(self.shapes) if not s]
+        self.array_idx = [j for j, s in enumerate(self.shapes) if s]
+        self.t_buf = np.zeros(c)
+        self.s_buf = np.zeros((c, len(self.scalar_idx)))
+        self.a_bufs = [np.zeros((c, *self.shapes[j])) for j in self.array_idx]
+        self.k = 0  # rows in the buffer
+        self.rows = self.flushed = 0
+        slots, si, ai = [], 0, 0
+        for j, s in enumerate(self.shapes):
+            if s:
+                slots.append((True, ai))
+                ai += 1
+            else:
+                slots.append((False, si))
+                si += 1
+        self.plan = []
+        j = 0
+        for get, count in zip(self.getters, self._counts):
+            sl = slots[j:j + count]
+            self.plan.append((get, sl, not any(x for x, _ in sl)))
+            j += count
+
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        part = self.path.with_name(f".{self.path.name}.part-{os.getpid()}")
+        f = h5py.File(part, "w")
+        try:
+            f.attrs["format"] = FORMAT
+            f.attrs["format_version"] = FORMAT_VERSION
+            f.attrs["rows"] = 0
+            f.attrs["complete"] = False
+            f.attrs["status"] = "running"
+            f.attrs["metadata"] = json.dumps(self.metadata, default=json_default)
+            f.create_dataset("time", shape=(0,), maxshape=(None,), dtype="f8", chunks=(c,))
+            series = f.create_group("series", track_order=True)
+            self.datasets = []
+            for name, shape, vtype in zip(self.names, self.shapes, self.vtypes):
+                ds = series.create_dataset(name, shape=(0, *shape), maxshape=(None, *shape), dtype=_DTYPES[vtype],
+                                           chunks=(c, *shape))
+                ds.attrs["unit"] = units[name]
+                ds.attrs["description"] = descriptions[name]
+                ds.attrs["vtype"] = vtype.value
+                self.datasets.append(ds)
+            self.time_ds = f["time"]
+            f.flush()
+            os.replace(part, self.path)  # the open handle follows the inode
+        except BaseException:
+            f.close()
+            part.unlink(missing_ok=True)
+            raise
+        self.file = f
+        if self.every == 1:
+            self.on_step = self.record  # type: ignore[method-assign]
+
+    def on_step(self, n: int, t: float) -> None:
+        if n % self.every == 0:
+            self.record(n, t)
+
+    def on_stop(self, n: int, t: float) -> None:
+        self.record(n, t)
+
+    def record(self, n: int, t: float) -> None:
+        """Buffer the row of point n at time t (appending the chunk when full); a NaN or
+        Inf ends the run (ComponentError naming the port), the rows before it flushed."""
+        k = self.k
+        self.t_buf[k] = t
+        row: list[Any] = []
+        a_bufs = self.a_bufs
+        for get, slots, all_scalar in self.plan:
+            values = get()
+            if all_scalar:
+                row.extend(values)
+            else:
+                for (is_array, j), v in zip(slots, values):
+                    if is_array:
+                        a_bufs[j][k] = v
+                    else:
+                        row.append(v)
+        self.s_buf[k] = row
+        if self.check_finite:
+            bad = row and not math.isfinite(sum(abs(float(v)) for v in row))
+            if bad or not all(np.isfinite(b[k]).all() for b in a_bufs):
+                self._non_finite(k, t)
+        self.k = k + 1
+        self.rows += 1
+        if self.k == self.chunk_rows:
+            self.flush()
+
+    def _non_finite(self, k: int, t: float) -> None:
+        names = [self.names[j] for j in self.scalar_idx]
+        bad = [n for n, v in zip(names, self.s_buf[k]) if not math.isfinite(v)]
+        bad += [self.names[j] for j, b in zip(self.array_idx, self.a_bufs) if not np.isfinite(b[k]).all()]
+        self.flush()  # the rows before the bad one are kept
+        raise ComponentError(bad[0].split(".")[0], f"non-finite value (NaN or Inf) on recorded port {bad[0]}", time=t)
+
+    def flush(self) -> None:
+        """Append the buffered rows, update ``rows`` and flush the file to disk."""
+        k = self.k
+        if self.file is None or k == 0:
+            return
+        a, b = self.flushed, self.flushed + k
+        self.time_ds.resize((b,))
+        self.time_ds[a:b] = self.t_buf[:k]
+        for col, j in enumerate(self.scalar_idx):
+            ds = self.datasets[j]
+            ds.resize((b,))
+            ds[a:b] = self.s_buf[:k, col].astype(ds.dtype)
+        for buf, j in zip(self.a_bufs, self.array_idx):
+            ds = self.datasets[j]
+            ds.resize((b, *ds.shape[1:]))
+            ds[a:b] = buf[:k]
+        self.file.attrs["rows"] = b  # after the data: a crash in between keeps the old count
+        self.file.flush()
+        self.flushed = b
+        self.k = 0
+
+    def on_end(self, status: str, metadata: dict[str, Any]) -> None:
+        if self.file is None:
+            return
+        try:
+            self.flush()
+            self.metadata = metadata or self.metadata
+            self.file.attrs["metadata"] = json.dumps(self.metadata, default=json_default)
+            self.file.attrs["status"] = status
+            self.file.attrs["complete"] = True
+            self.file.flush()
+        finally:
+            self.file.close()
+            self.file = None
+
+    # ------------------------------------------------------------------ result
+    def result(self, metadata: dict[str, Any] | None = None) -> Result:
+        """The recording, read back lazily from the file (series loaded on first access)."""
+        if self.file is not None:  # on_end not called (should not happen): close what is there
+            self.on_end(str((metadata or self.metadata).get("status", "failed")), metadata or self.metadata)
+        return Result.load(self.path)
