@@ -22,7 +22,13 @@ import warnings
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 __all__ = ["main"]
+
+#: what ``cosim run`` writes when -o names no file type: HDF5, streamed while the run goes
+#: (crash-safe, memory bounded by a chunk; read by MATLAB, pandas, HDFView, Result.load)
+DEFAULT_SUFFIX = ".h5"
 
 
 def _value(text: str) -> Any:
@@ -60,6 +66,73 @@ def _load_class(ref: str) -> type:
         raise SystemExit(f"cosim: module {mod!r} has no {cls!r}") from None
 
 
+def writable_file(path: Path, what: str) -> Path:
+    """``path`` once its directory exists (made if needed) and takes a new file: checked
+    before any work, so a run is never lost to an output path that cannot be written."""
+    path = Path(path)
+    if path.is_dir():
+        raise OutputPathError(f"{what} {path} is a directory; name a file")
+    for parent in path.parents:
+        if parent.exists():
+            if not parent.is_dir():
+                raise OutputPathError(f"{what} {path} cannot be written: {parent} is a file, not a directory")
+            break
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        probe = path.with_name(f".{path.name}.probe-{os.getpid()}")
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as exc:
+        raise OutputPathError(f"{what} {path} cannot be written: {exc.strerror or exc}") from None
+    return path
+
+
+def writable_dir(path: Path, what: str) -> Path:
+    """``path`` as a directory that exists (made if needed) and takes new files."""
+    path = Path(path)
+    try:
+        writable_file(path / ".cosim", what)
+    except OutputPathError as exc:
+        raise OutputPathError(str(exc).replace(str(path / ".cosim"), str(path))) from None
+    return path
+
+
+class OutputPathError(Exception):
+    """An output path cannot be written (reported before the run)."""
+
+
+def _coerce_options(scenario: Any, options: dict[str, Any]) -> dict[str, Any]:
+    """Scenario options by the parameters' rule, typed by each option's default (so
+    ``monolithic=no`` is False, never ``bool("no")``)."""
+    from .errors import ParameterError
+    from .ports import _NotCoercible, _infer_type, coerce
+
+    out = {}
+    for key, value in options.items():
+        default = scenario.options.get(key)
+        if default is None or isinstance(default, (list, tuple, dict)):
+            out[key] = value
+            continue
+        try:
+            out[key] = coerce(value, _infer_type(default, None), np.shape(default) or ())
+        except _NotCoercible as exc:
+            raise ParameterError(f"scenario {scenario.name!r}: option {key}={value!r} is invalid; expected "
+                                 f"{exc.valid} (default {default!r})") from None
+    return out
+
+
+def _component_class(ref: str) -> type:
+    """``module:Class`` naming a :class:`~cosim.component.Component` subclass (else one line)."""
+    from .component import Component
+
+    obj = _load_class(ref)
+    if not (isinstance(obj, type) and issubclass(obj, Component)):
+        kind = type(obj).__name__ if not isinstance(obj, type) else f"class not derived from cosim.Component"
+        raise SystemExit(f"cosim: {ref!r} is not a component class ({kind}); name a cosim.Component "
+                         "subclass, e.g. components.oscillator:Mass")
+    return obj
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     from .errors import ComponentError, CosimError
     from .scenario import Quantity, load_scenario
@@ -70,31 +143,43 @@ def cmd_run(args: argparse.Namespace) -> int:
         scenario = ssp_scenario(args.scenario, args.stop, args.step)
     else:
         scenario = load_scenario(args.scenario)
+    # the output paths before anything runs: a run must not be lost to a path that cannot be written
+    default_name = f"{scenario.name}{DEFAULT_SUFFIX}"
+    out = Path(args.output) if args.output else Path("out") / default_name
+    if args.output and (out.is_dir() or args.output.endswith(("/", os.sep))):
+        out = out / default_name
+    csv_out = None
+    if out.suffix.lower() == ".csv":  # a lossless file is always written; the CSV beside it
+        csv_out, out = out, out.with_suffix(DEFAULT_SUFFIX)
+    elif out.suffix.lower() not in (".npz", ".h5", ".hdf5"):
+        print(f"cosim: -o {args.output}: write the result as .h5 (HDF5, streamed as the run goes), "
+              ".npz (lossless) or .csv (plus the .h5 beside it)", file=sys.stderr)
+        return 2
+    try:
+        writable_file(out, "-o")
+        if csv_out is not None:
+            writable_file(csv_out, "-o")
+        plot_dir = Path(args.plot_dir) if args.plot_dir else out.parent
+        if scenario.plot is not None and not args.no_plot:
+            writable_dir(plot_dir, "--plot-dir")
+    except OutputPathError as exc:
+        print(f"cosim: {exc}; nothing was run", file=sys.stderr)
+        return 2
     comp_params, options = _split_params(args.param or [])
-    system = scenario.make(**options)
+    system = scenario.make(**_coerce_options(scenario, options))
     for ref, value in comp_params.items():
         system.set_parameter(ref, value)
     stop = args.stop if args.stop is not None else scenario.stop_time
     step = args.step if args.step is not None else scenario.step
-    out = Path(args.output) if args.output else Path("out") / f"{scenario.name}.npz"
-    if args.output and (out.is_dir() or args.output.endswith(("/", os.sep))):
-        out = out / f"{scenario.name}.npz"  # a directory: the default file name inside it
-    csv_out = None
-    if out.suffix.lower() == ".csv":  # the lossless .npz is always written; the CSV beside it
-        csv_out, out = out, out.with_suffix(".npz")
-    elif out.suffix.lower() != ".npz":
-        print(f"cosim: -o {args.output}: write the result as .npz (lossless) or .csv (plus the .npz)",
-              file=sys.stderr)
-        return 2
-    out.parent.mkdir(parents=True, exist_ok=True)
+    from .master import check_run_arguments
+
     record = _record_patterns(args.record) if args.record else scenario.record
-    print(f"cosim: running {scenario.name!r} to t = {stop:g} s with h = {step:g} s ({round(stop / step)} steps)")
+    every = args.record_every if args.record_every is not None else scenario.record_every
+    step, _, stop, n_steps, record, every = check_run_arguments(system.name, step, 0.0, stop, record, every)
+    print(f"cosim: running {scenario.name!r} to t = {stop:g} s with h = {step:g} s ({n_steps} steps)")
     status = 0
     try:
-        result = system.run(
-            stop, step, record=record, record_every=args.record_every if args.record_every is not None else scenario.record_every,
-            progress=args.progress, output=str(out),
-        )
+        result = system.run(stop, step, record=record, record_every=every, progress=args.progress, output=str(out))
     except ComponentError as exc:
         print(f"cosim: run failed: {exc}", file=sys.stderr)
         if exc.result is not None:
@@ -124,13 +209,18 @@ def cmd_run(args: argparse.Namespace) -> int:
             for k, v in numbers.items():
                 print(f"    {k} = {v if isinstance(v, Quantity) else format(v, '.6g')}")
     if scenario.plot is not None and not args.no_plot:
-        plot_dir = Path(args.plot_dir) if args.plot_dir else out.parent
-        plot_dir.mkdir(parents=True, exist_ok=True)
         try:
             paths = scenario.plot(result, plot_dir)
         except KeyError as exc:
             print(f"cosim: no plots: {exc.args[0] if exc.args else exc} (the scenario's default "
                   "recording has what they need)", file=sys.stderr)
+        except KeyboardInterrupt:
+            print(f"cosim: plotting interrupted; the result is saved in {out}", file=sys.stderr)
+            return 130
+        except Exception as exc:  # a broken plot must not hide that the result is saved
+            print(f"cosim: plotting failed ({type(exc).__name__}: {exc}); the result is saved in {out}",
+                  file=sys.stderr)
+            return 2
         else:
             for path in paths:
                 print(f"    plot: {path}")
@@ -156,8 +246,13 @@ def file_size(path: Path) -> str:
 def cmd_export(args: argparse.Namespace) -> int:
     from .export import export_fmu
 
-    cls = _load_class(args.target)
+    cls = _component_class(args.target)
     _, params = _split_params(args.param or [])
+    try:
+        writable_file(Path(args.output), "export -o")
+    except OutputPathError as exc:
+        print(f"cosim: {exc}; nothing was exported", file=sys.stderr)
+        return 2
     path = export_fmu(cls, args.output, fmi_version=args.fmi, parameters=params or None)
     print(f"cosim: exported {args.target} as FMI {args.fmi}.0 co-simulation FMU -> {path}")
     return 0
@@ -171,7 +266,7 @@ def cmd_inspect(args: argparse.Namespace) -> int:
         comp = FMUComponent(target)
         title = f"{target} ({comp.description})" if getattr(comp, "description", "") else target
     else:
-        cls = _load_class(target)
+        cls = _component_class(target)
         comp = cls()
         title = f"{target}: {getattr(cls, 'description', '') or (cls.__doc__ or '').strip().splitlines()[0]}"
     print(title)
@@ -324,6 +419,18 @@ def main(argv: list[str] | None = None) -> int:
         except (CosimError, KeyError) as exc:
             print(f"cosim: {exc.args[0] if isinstance(exc, KeyError) and exc.args else exc}", file=sys.stderr)
             return 2
+        except KeyboardInterrupt:
+            print(f"cosim: interrupted (Ctrl-C) during {args.command}", file=sys.stderr)
+            return 130
+        except SystemExit:
+            raise
+        except Exception as exc:  # one line, not a traceback; COSIM_DEBUG=1 shows it
+            if os.environ.get("COSIM_DEBUG"):
+                raise
+            first = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
+            print(f"cosim: {args.command} failed: {type(exc).__name__}: {first} (COSIM_DEBUG=1 shows the traceback)",
+                  file=sys.stderr)
+            return 1
 
 
 if __name__ == "__main__":

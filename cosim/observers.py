@@ -34,7 +34,7 @@ import attrs
 import numpy as np
 
 from .component import Component
-from .errors import ComponentError, WiringError
+from .errors import ComponentError, ParameterError, WiringError
 from .ports import Causality, Port, VarType
 from .result import Result
 
@@ -142,13 +142,21 @@ class ResultRecorder(Observer):
                 if port.is_array:
                     slots.append((True, len(self.arrays)))
                     self.array_names.append(full)
-                    self.arrays.append(np.zeros((n_rows, *port.shape)))
+                    self.arrays.append(np.zeros((1, *port.shape)))  # sized below, once checked
                 else:
                     slots.append((False, len(self.scalar_names)))
                     self.scalar_names.append(full)
                     self.scalar_types.append(port.type)
             all_scalar = not any(a for a, _ in slots)
             self.plan.append((comp.make_getter([pn for pn, _ in chosen]), slots, all_scalar))
+        width = len(self.scalar_names) + 1 + sum(a[0].size for a in self.arrays)
+        need = 8.0 * n_rows * width
+        if need > memory_limit():
+            raise ParameterError(
+                f"recording {n_rows} points x {width} values in memory would take {need / 1e9:.3g} GB, above the "
+                f"limit of {memory_limit() / 1e9:.3g} GB (PILECOSIM_MEMORY_LIMIT); stream to a file "
+                "(output='result.h5', memory bounded by a chunk), record fewer ports, or raise record_every")
+        self.arrays = [np.zeros((n_rows, *a.shape[1:])) for a in self.arrays]
         self.scalars = np.zeros((n_rows, len(self.scalar_names)))
         self.time = np.zeros(n_rows)
         self.rows = 0
@@ -206,11 +214,22 @@ class ResultRecorder(Observer):
         data: dict[str, np.ndarray] = {}
         dtypes = {VarType.REAL: float, VarType.INTEGER: np.int64, VarType.BOOLEAN: bool}
         for j, (name, vtype) in enumerate(zip(self.scalar_names, self.scalar_types)):
-            data[name] = self.scalars[:n, j].astype(dtypes[vtype])
+            # Real columns are views (no second copy of the recording); others are cast
+            data[name] = self.scalars[:n, j].astype(dtypes[vtype], copy=False)
         for name, arr in zip(self.array_names, self.arrays):
             data[name] = arr[:n]
         return Result(self.time[:n], data, self.units, self.descriptions,
                       self.metadata if metadata is None else metadata)
+
+
+def memory_limit() -> float:
+    """Bytes a recording may hold in memory: ``PILECOSIM_MEMORY_LIMIT`` or 2 GB."""
+    import os
+
+    try:
+        return float(os.environ.get("PILECOSIM_MEMORY_LIMIT", 2e9))
+    except ValueError:
+        return 2e9
 
 
 def _non_finite(port: str, t: float) -> None:

@@ -97,11 +97,11 @@ def test_run_output_to_a_directory_writes_the_scenario_file_inside(tmp_path, cap
     for out in (str(d), str(d) + "/"):
         assert main(["run", TWO_MASS, "--stop", "0.01", "--step", "0.001", "-o", out,
                      "--no-plot", "--no-progress"]) == 0
-        assert Result.load(d / "two_mass.npz").status == "completed"
+        assert Result.load(d / "two_mass.h5").status == "completed"
     new = tmp_path / "new_dir"
     assert main(["run", TWO_MASS, "--stop", "0.01", "--step", "0.001", "-o", str(new) + "/",
                  "--no-plot", "--no-progress"]) == 0
-    assert (new / "two_mass.npz").is_file()
+    assert (new / "two_mass.h5").is_file()
 
 
 def test_run_record_every_zero_is_reported(tmp_path, capsys):
@@ -110,12 +110,12 @@ def test_run_record_every_zero_is_reported(tmp_path, capsys):
     assert "record_every=0" in capsys.readouterr().err
 
 
-def test_run_to_csv_writes_the_npz_beside_it(tmp_path, capsys):
+def test_run_to_csv_writes_the_h5_beside_it(tmp_path, capsys):
     out = tmp_path / "osc.csv"
     assert main(["run", TWO_MASS, "--stop", "0.01", "--step", "0.001", "-o", str(out), "--no-plot"]) == 0
     lines = out.read_text().splitlines()
     assert lines[0].startswith("time,") and lines[1].startswith("s,") and len(lines) == 2 + 11
-    assert Result.load(tmp_path / "osc.npz").status == "completed"
+    assert Result.load(tmp_path / "osc.h5").status == "completed"
     assert main(["run", TWO_MASS, "-o", str(tmp_path / "osc.txt")]) == 2
     assert ".npz (lossless) or .csv" in capsys.readouterr().err
 
