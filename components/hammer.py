@@ -41,6 +41,8 @@ __all__ = [
 ]
 
 ALPHA_MAX_DEG = 10.0
+#: ram and casing section lengths: a hammer is a few metres to a few tens of metres long
+LENGTH = in_range(0.0, 100.0, low_open=True)
 
 
 # --------------------------------------------------------------------------- validators
@@ -68,7 +70,8 @@ def _node_spacing(instance: Any, attribute: attrs.Attribute, value: Any) -> None
         check_memory(f"about {n:.3g} nodes", 6 * 8.0 * n * n, "use a larger dz (0.25 m converges)")
     except SpecError as exc:
         owner = getattr(instance, "instance_name", None) or type(instance).__name__
-        raise ParameterError(f"{owner}: parameter 'dz' = {value!r} m is invalid: {exc}") from None
+        raise ParameterError(f"{owner}: parameter 'dz' = {value!r} m with ram and casing lengths "
+                             f"{'+'.join(names)} = {length:g} m is invalid: {exc}") from None
 
 
 def _whole_positive(instance: Any, attribute: attrs.Attribute, value: Any) -> None:
@@ -96,12 +99,12 @@ class Hammer(Component):
     A_R1: float = parameter(0.028, unit="m2", description="ram section R1 (upper) area", validator=positive)
     A_R2: float = parameter(0.173, unit="m2", description="ram section R2 (middle) area", validator=positive)
     A_R3: float = parameter(0.049, unit="m2", description="ram section R3 (lower) area", validator=positive)
-    L_R1: float = parameter(2.0, unit="m", description="ram section R1 length", validator=positive)
-    L_R2: float = parameter(2.5, unit="m", description="ram section R2 length", validator=positive)
-    L_R3: float = parameter(2.0, unit="m", description="ram section R3 length", validator=positive)
+    L_R1: float = parameter(2.0, unit="m", description="ram section R1 length", validator=LENGTH)
+    L_R2: float = parameter(2.5, unit="m", description="ram section R2 length", validator=LENGTH)
+    L_R3: float = parameter(2.0, unit="m", description="ram section R3 length", validator=LENGTH)
     # casing (eq. 3.17; nomenclature; walls chosen for a 9.7 t hammer)
-    L_H1: float = parameter(7.5, unit="m", description="upper casing H1 length", validator=positive)
-    L_H2: float = parameter(2.0, unit="m", description="hammer sleeve H2 length", validator=positive)
+    L_H1: float = parameter(7.5, unit="m", description="upper casing H1 length", validator=LENGTH)
+    L_H2: float = parameter(2.0, unit="m", description="hammer sleeve H2 length", validator=LENGTH)
     D_H1: float = parameter(0.55, unit="m", description="upper casing H1 outer diameter", validator=positive)
     D_H2: float = parameter(1.03, unit="m", description="hammer sleeve H2 outer diameter", validator=positive)
     t_H1: float = parameter(0.029, unit="m", description="H1 wall (chosen: hammer 9.7 t)", validator=positive)

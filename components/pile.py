@@ -85,7 +85,7 @@ def _grid_fits(self: Any) -> bool:
     depend on it stay 1 until ``dz``'s validator reports the problem)."""
     try:
         n = (float(self.follower_length) + float(self.pile_length)) / float(self.dz)
-        return bool(n * BYTES_PER_NODE <= memory_limit())
+        return bool(0 < n and n * BYTES_PER_NODE <= memory_limit())
     except Exception:
         return False
 
@@ -98,14 +98,15 @@ def _grid_step(instance: Any, attribute: Any, value: float) -> None:
         check_memory(f"{length / value:.3g} elements", (length / value + 1) * BYTES_PER_NODE, "use a larger dz")
     except SpecError as exc:
         owner = getattr(instance, "instance_name", None) or type(instance).__name__
-        raise ParameterError(f"{owner}: parameter 'dz' = {value!r} m is invalid: {exc}") from None
+        raise ParameterError(f"{owner}: parameter 'dz' = {value!r} m with follower_length + pile_length = "
+                             f"{length:g} m is invalid: {exc}") from None
 
 
 def _n_sleeve(self: Any) -> int:
     if not _grid_fits(self):
         return 1
     try:
-        return len(_sleeve_idx(self))
+        return max(1, len(_sleeve_idx(self)))
     except Exception:  # invalid parameters: setup reports them properly
         return 1
 
@@ -119,7 +120,7 @@ def _n_nodes(self: Any) -> int:
     if not _grid_fits(self):
         return 1
     try:
-        return round((self.follower_length + self.pile_length) / float(self.dz)) + 1
+        return max(1, round((self.follower_length + self.pile_length) / float(self.dz)) + 1)
     except Exception:
         return 1
 
