@@ -64,11 +64,13 @@ def memory_limit() -> float:
 
 
 def _fmt_bytes(n: float) -> str:
-    for unit in ("B", "kB", "MB", "GB", "TB"):
-        if n < 1000 or unit == "TB":
-            return f"{n:.3g} {unit}"
+    if not n < 1e18:
+        return "more than 1000 PB"
+    for unit in ("B", "kB", "MB", "GB", "TB", "PB"):
+        if n < 1000 or unit == "PB":
+            return f"about {n:.3g} {unit}"
         n /= 1000
-    return f"{n:.3g} TB"  # pragma: no cover
+    return f"about {n:.3g} PB"  # pragma: no cover
 
 
 def check_memory(what: str, nbytes: float, hint: str) -> None:
@@ -76,8 +78,8 @@ def check_memory(what: str, nbytes: float, hint: str) -> None:
     exceeds :func:`memory_limit` (SpecError quoting both figures and ``hint``)."""
     limit = memory_limit()
     if not (nbytes <= limit):  # also catches NaN/inf estimates
-        raise SpecError(f"{what} would need about {_fmt_bytes(nbytes)} of memory, above the limit of "
-                        f"{_fmt_bytes(limit)} (PILECOSIM_MEMORY_LIMIT); {hint}")
+        raise SpecError(f"{what} would need {_fmt_bytes(nbytes)} of memory, above the limit of "
+                        f"{_fmt_bytes(limit).removeprefix('about ')} (PILECOSIM_MEMORY_LIMIT); {hint}")
 
 
 def element_count(length: float, dz: float, what: str) -> int:
