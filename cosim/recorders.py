@@ -148,7 +148,9 @@ class HDF5Recorder(Observer):
 
         self.path.parent.mkdir(parents=True, exist_ok=True)
         part = self.path.with_name(f".{self.path.name}.part-{os.getpid()}")
-        f = h5py.File(part, "w")
+        # no chunk cache: every append is whole chunks, and HDF5's cache would otherwise keep
+        # (measured) about as much memory as the file holds
+        f = h5py.File(part, "w", rdcc_nbytes=0)
         try:
             f.attrs["format"] = FORMAT
             f.attrs["format_version"] = FORMAT_VERSION
