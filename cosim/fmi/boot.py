@@ -37,3 +37,42 @@ def prefer_host(resources: str, packages: Iterable[str]) -> None:
             sys.path[:] = saved
     if resources not in sys.path:
         sys.path.insert(0, resources)
+    try:
+        for pkg in packages:
+            importlib.import_module(pkg)
+        importlib.import_module("cosim.fmi.slave")
+    except Exception as exc:  # noqa: BLE001 - whatever stops the code from loading
+        _stand_in(f"the FMU cannot load its code: {type(exc).__name__}: {exc} (looked in the host's "
+                  f"Python and in {resources}); export the FMU again or install pilecosim where it runs")
+
+
+def _stand_in(reason: str) -> None:
+    """Let the entry script define its slave class even though the project's code is
+    missing, with a constructor that raises ``reason``: PythonFMU then reports a failed
+    instantiation (an FMI error status) instead of crashing or hanging the host, as it
+    does when the module defines no slave class."""
+    import types
+
+    class CodeUnavailable:
+        def __init__(self, **kwargs: object) -> None:
+            print(f"cosim FMU: {reason}", file=sys.stderr)
+            raise ImportError(reason)
+
+        def do_step(self, *args: object) -> bool:  # abstract in PythonFMU's base: never called
+            return False
+
+    refs: list[object] = []
+    cosim = types.ModuleType("cosim")
+    fmi = types.ModuleType("cosim.fmi")
+    cosim.__path__, fmi.__path__ = [], []  # type: ignore[attr-defined]
+    cosim.fmi = fmi  # type: ignore[attr-defined]
+    for version in (2, 3):
+        mod = types.ModuleType(f"cosim.fmi.slave_fmi{version}")
+        setattr(mod, f"Fmi{version}CosimSlave", CodeUnavailable)
+        mod.keep_namespace = refs.append  # type: ignore[attr-defined]  # as the real one: hold the namespace
+        setattr(fmi, f"slave_fmi{version}", mod)
+        sys.modules[mod.__name__] = mod
+    for name in [n for n in sys.modules if n == "cosim" or n.startswith("cosim.")]:
+        if not name.startswith("cosim.fmi.slave_fmi"):
+            del sys.modules[name]
+    sys.modules["cosim"], sys.modules["cosim.fmi"] = cosim, fmi

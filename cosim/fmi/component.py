@@ -102,6 +102,10 @@ class FMUState:
     handle: Any
 
 
+class MissingFMU(ParameterError):
+    """The FMU file does not exist (a ParameterError, so the master and CLI report it in one line)."""
+
+
 def _parse_start(text: Any, vtype: VarType, shape: tuple[int, ...]) -> Any:
     if text is None:
         if shape:
@@ -149,7 +153,7 @@ class FMUComponent(Component):
     ):
         self.path = Path(path)
         if not self.path.exists():
-            raise FileNotFoundError(f"FMUComponent: no FMU file {str(self.path)!r}")
+            raise MissingFMU(f"FMUComponent: no FMU file {str(self.path)!r}")
         try:
             md = read_model(self.path)
         except ValueError as exc:
@@ -242,10 +246,15 @@ class FMUComponent(Component):
             v = members[0]
             vtype_name, kind, ctype = table[v.type]
             vtype = VarType(vtype_name)
-            if len(members) > 1:
-                start = np.array([_parse_start(m.start, vtype, ()) for m in members], dtype=float).reshape(shape)
-            else:
-                start = _parse_start(v.start, vtype, shape)
+            try:
+                if len(members) > 1:
+                    start = np.array([_parse_start(m.start, vtype, ()) for m in members], dtype=float).reshape(shape)
+                else:
+                    start = _parse_start(v.start, vtype, shape)
+            except (TypeError, ValueError) as exc:
+                bad = next((m for m in members if m.start is not None), v)
+                raise ParameterError(f"FMUComponent: {self.path.name}: variable {bad.name!r} has start={bad.start!r} "
+                                     f"in its modelDescription, not a valid {vtype.value} of shape {shape}: {exc}") from None
             for m in members:
                 port_of_var[m.name] = name
             members_of[name] = members
@@ -421,6 +430,7 @@ class FMUComponent(Component):
         md = self.model_description
         self._unzip_dir = extract(str(self.path))
         weakref.finalize(self, shutil.rmtree, self._unzip_dir, True)
+        self._check_files(Path(self._unzip_dir))
         binding_cls = _BINDINGS[self.fmi_major][0]
         binding = binding_cls(md, self._unzip_dir, self.instance_name or md.model_name)
         self._binding = binding
@@ -433,6 +443,36 @@ class FMUComponent(Component):
         self._step = binding.step_function()
         self._initialised = False
         self._failed = False
+
+    def _check_files(self, root: Path) -> None:
+        """Name what the FMU lacks before its binary runs: the shared library for this
+        platform, and for PythonFMU-generated FMUs the slave module their binary loads
+        (without it the FMI 2 binary crashes the host and the FMI 3 one hangs)."""
+        import xml.etree.ElementTree as ET
+
+        import fmpy
+
+        md = self.model_description
+        platform = fmpy.platform if self.fmi_major == 2 else fmpy.platform_tuple
+        lib = root / "binaries" / platform / f"{md.model_identifier}{fmpy.sharedLibraryExtension}"
+        if not lib.is_file():
+            present = sorted(p.name for p in (root / "binaries").glob("*")) if (root / "binaries").is_dir() else []
+            raise ParameterError(
+                f"{self._who()}: no binary for this platform: {lib.relative_to(root)} is missing from the FMU "
+                f"(it has {', '.join(present) or 'no binaries'}); export it again on {platform}")
+        try:
+            tool = ET.parse(root / "modelDescription.xml").getroot().get("generationTool", "")
+        except (OSError, ET.ParseError):
+            tool = ""
+        if tool.lower().startswith("pythonfmu"):
+            listing = root / "resources" / "slavemodule.txt"
+            if not listing.is_file():
+                raise ParameterError(f"{self._who()}: resource resources/slavemodule.txt is missing (a {tool} FMU "
+                                     "names its Python slave there); the FMU is incomplete: export it again")
+            module = listing.read_text().strip()
+            if not module or not (root / "resources" / f"{module}.py").is_file():
+                raise ParameterError(f"{self._who()}: resource resources/{module or '?'}.py (the Python slave "
+                                     "named in resources/slavemodule.txt) is missing; export the FMU again")
 
     def _apply_overrides(self) -> None:
         if self._overrides:
