@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import difflib
 import re
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from typing import TYPE_CHECKING, Any
 
 import attrs
@@ -59,8 +59,11 @@ class Connection:
 
 @attrs.frozen
 class StepLimit:
-    h_max: float
-    reason: str
+    """A stability limit of the coupled system; either field may be a callable of the System,
+    evaluated after set-up (so it sees parameters changed after the scenario was built)."""
+
+    h_max: float | Callable[["System"], float]
+    reason: str | Callable[["System"], str]
 
 
 class System:
@@ -159,9 +162,14 @@ class System:
         options: method "newton" or "fixed-point", tol, atol, max_iter, relaxation)."""
         self.static_init = InterfaceIteration(**iteration)
 
-    def add_step_limit(self, h_max: float, reason: str) -> None:
-        """Warn when a run uses a macro step above ``h_max`` (e.g. a coupled-scheme limit)."""
-        self.step_limits.append(StepLimit(float(h_max), reason))
+    def add_step_limit(self, h_max: float | Callable[["System"], float],
+                       reason: str | Callable[["System"], str]) -> None:
+        """Warn when a run uses a macro step above ``h_max`` (e.g. a coupled-scheme limit).
+
+        ``h_max`` and ``reason`` may be callables of this System, evaluated after set-up,
+        so that a limit follows the components' parameters as they are at run time.
+        """
+        self.step_limits.append(StepLimit(h_max if callable(h_max) else float(h_max), reason))
 
     def __getitem__(self, name: str) -> Component:
         try:

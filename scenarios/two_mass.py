@@ -38,10 +38,12 @@ def build(
         system.connect(f"{end}.x", f"spring.x_{end}")
         system.connect(f"{end}.v", f"spring.v_{end}")
         system.connect(f"spring.F_{end}", f"{end}.F")
+    # evaluated at run time: the limit follows -p a.m=..., spring.k=... set after build
     system.add_step_limit(
-        stable_step(k, m_a, m_b),
-        f"leapfrog coupling of the two-mass oscillator is stable for omega*h < 2, "
-        f"omega = sqrt(k (1/m_a + 1/m_b)) = {math.sqrt(k * (1 / m_a + 1 / m_b)):.4g} rad/s",
+        lambda s: stable_step(s["spring"].k, s["a"].m, s["b"].m),
+        lambda s: "leapfrog coupling of the two-mass oscillator is stable for omega*h < 2, "
+                  f"omega = sqrt(k (1/m_a + 1/m_b)) = "
+                  f"{math.sqrt(s['spring'].k * (1 / s['a'].m + 1 / s['b'].m)):.4g} rad/s",
     )
     return system
 

@@ -68,3 +68,21 @@ def test_scenario_key_number():
     h, t_end = SCENARIO.step, SCENARIO.stop_time
     phase = (2 / h * math.asin(OMEGA * h / 2) - OMEGA) * t_end
     assert err == pytest.approx(M_B / (M_A + M_B) * 0.1 * phase, rel=0.05)
+
+
+def test_step_limit_follows_parameters_set_after_build():
+    """omega h = 2.001 through a mass changed after the scenario was built still warns."""
+    import math
+
+    import pytest
+
+    from cosim.errors import StepSizeWarning
+    from scenarios.two_mass import SCENARIO
+
+    system = SCENARIO.make()
+    system.set_parameter("a.m", 2.4975e-5)
+    omega = math.sqrt(100.0 * (1 / 2.4975e-5 + 1 / 2.0))
+    h = 1e-3
+    assert omega * h > 2.0
+    with pytest.warns(StepSizeWarning, match="2001 rad/s"):
+        system.run(stop_time=2e-3, step=h)
