@@ -145,8 +145,7 @@ class Template(Component):
         if self.static_init:
             self.model.initialise(self._loads)
         else:
-            self.model.initialise(None)
-            self.model.integ.start(np.zeros(self.model.n_modes))
+            self.model.start()
         self.E_strain_0 = self.model.E_strain
         self._publish()
         self.evaluate()

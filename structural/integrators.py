@@ -29,6 +29,14 @@ none of this is computed (the state and the motion are the same).
 
 The state may be a vector ``(n,)`` or a block ``(n, m)`` of ``m`` independent load cases
 on the same matrices (the two lateral planes of a pile): every operation is columnwise.
+
+Diagonal systems (modal coordinates) pass ``M`` and ``K`` as vectors: every operation is
+then elementwise, no matrix product and no solve.  ``M`` may also be a function ``h ->
+mass vector``, a step-dependent mass held per step size in the cache like a factorisation:
+with ``mu = 1/sinc^2(omega h/2)`` for unit modal masses the scheme becomes Gautschi's
+trigonometric one, ``q_{n+1} - 2 cos(omega h) q_n + q_{n-1} = 2 (1 - cos(omega h))/omega^2
+f_n`` (exact for each mode's own stiffness, see :mod:`structural.modal`), and the
+kinetic energy uses that mass, so the energy identity above holds unchanged.
 See docs/physics.md for where each model uses it.
 """
 
@@ -67,42 +75,73 @@ def stable_step(M: Any, K: Any) -> float:
     return 2.0 / math.sqrt(top) if top > 0 else math.inf
 
 
+class _Diagonal:
+    """Solver of a diagonal ``A = diag(d)`` (elementwise, no factorisation), with the mass
+    ``A`` was built from (a step-dependent mass is only known per step size)."""
+
+    def __init__(self, d: np.ndarray, mass: np.ndarray):
+        self.inverse = 1.0 / d
+        self.mass = mass
+
+    def solve(self, x: np.ndarray) -> np.ndarray:
+        return self.inverse * x
+
+
 class CentralDifference:
     """State and step of ``M a + C v + K w = f`` (see the module docstring for the scheme).
 
-    ``M``, ``K``: square (sparse or dense) matrices; ``c``: ``None`` (undamped), a vector
-    (diagonal dashpots) or a matrix.  ``shape`` is the state's shape, ``(n,)`` or ``(n, m)``.
-    Attributes after each :meth:`step`: ``w`` (w_{n+1}), ``w_prev`` (w_n), ``v_half``
-    (v_{n+1/2}), ``v_half_prev``, ``Kw`` (K w_{n+1}), ``h_last``, ``steps``; with energies
-    ``E_kin``, ``E_strain``, ``W_ext``, ``W_damp``, ``dw``.  Arrays are rebound, never
-    mutated, so a caller may keep references (views) to a previous state.
+    ``M``, ``K``: square (sparse or dense) matrices, or vectors for a diagonal system;
+    ``M`` may also be a function ``h -> mass vector`` (a step-dependent diagonal mass, built
+    once per step size in the cache).  ``c``: ``None`` (undamped), a vector (diagonal
+    dashpots) or a matrix (not with a diagonal mass).  ``shape`` is the state's shape,
+    ``(n,)`` or ``(n, m)``.  Attributes after each :meth:`step`: ``w`` (w_{n+1}), ``w_prev``
+    (w_n), ``v_half`` (v_{n+1/2}), ``v_half_prev``, ``Kw`` (K w_{n+1}), ``h_last``,
+    ``steps``; with energies ``E_kin``, ``E_strain``, ``W_ext``, ``W_damp``, ``dw``.  Arrays
+    are rebound, never mutated, so a caller may keep references (views) to a previous state.
     """
 
     def __init__(self, M: Any, K: Any, c: Any = None, *, shape: tuple[int, ...] | None = None,
                  energies: bool = True, rtol: float = 1e-9):
-        n = M.shape[0]
-        if M.shape != (n, n) or K.shape != (n, n):
+        self._mass_of_step = M if callable(M) else None
+        self.diagonal = callable(M) or np.ndim(M) == 1
+        n = K.shape[0]
+        if self.diagonal:
+            if (not callable(M) and M.shape != (n,)) or K.shape not in ((n,), (n, n)):
+                raise ValueError(f"CentralDifference: diagonal mass {getattr(M, 'shape', 'function')} and K {K.shape} "
+                                 f"must be of one size")
+        elif M.shape != (n, n) or K.shape != (n, n):
             raise ValueError(f"CentralDifference: M {M.shape} and K {K.shape} must be square and of one size")
         self.M, self.K = M, K
         self.n = n
         self.shape = (n,) if shape is None else tuple(shape)
         if self.shape[0] != n or len(self.shape) > 2:
             raise ValueError(f"CentralDifference: shape {self.shape!r}; expected ({n},) or ({n}, m)")
+        col = (lambda x: x) if len(self.shape) == 1 else (lambda x: x[:, None])
+        self._col = col
+        if K.ndim == 1:
+            k_vec = col(np.asarray(K, float))
+            self._K_apply = k_vec.__mul__
+        else:
+            self._K_apply = K.__matmul__
         if c is None:
             self._c_vec = None
             self._C = None
         elif sp.issparse(c) or (isinstance(c, np.ndarray) and c.ndim == 2):
+            if self.diagonal:
+                raise ValueError("CentralDifference: a diagonal mass takes diagonal dashpots (a vector) or none")
             self._c_vec, self._C = None, c
         else:
             cv = np.asarray(c, float)
             if cv.shape != (n,):
                 raise ValueError(f"CentralDifference: dashpot vector of shape {cv.shape}; expected ({n},)")
-            self._c_vec = cv if len(self.shape) == 1 else cv[:, None]
+            self._c_vec = col(cv)
             self._C = None
         self.energies = energies
         self._undamped = self._c_vec is None and self._C is None
-        self._m_solver: Solver | None = None
-        self._cache: StepCache[Solver] = StepCache(self._factorise, rtol=rtol)
+        self._m_solver: Any = None
+        # a step-dependent mass makes even the undamped solver depend on h
+        self._per_step = not self._undamped or self._mass_of_step is not None
+        self._cache: StepCache[Any] = StepCache(self._factorise, rtol=rtol)
         self.reset()
 
     # ------------------------------------------------------------------ set-up
@@ -113,7 +152,14 @@ class CentralDifference:
             return self._C @ v
         return 0.0
 
-    def _factorise(self, h: float) -> Solver:
+    def _diagonal_mass(self, h: float) -> np.ndarray:
+        return np.asarray(self._mass_of_step(h) if self._mass_of_step is not None else self.M, float)
+
+    def _factorise(self, h: float) -> Any:
+        if self.diagonal:
+            m = self._diagonal_mass(h)
+            d = m if self._c_vec is None else m + 0.5 * h * self._c_vec.ravel()
+            return _Diagonal(self._col(d), self._col(m))
         if self._c_vec is not None:
             c = self._c_vec.ravel()
             A = self.M + (sp.diags(0.5 * h * c) if sp.issparse(self.M) else np.diag(0.5 * h * c))
@@ -123,13 +169,19 @@ class CentralDifference:
             A = self.M
         return factorise(A)
 
-    def solver(self, h: float) -> Solver:
+    def solver(self, h: float) -> Any:
         """The (cached) solver of ``M + h/2 C`` for step ``h`` (undamped: of ``M``, built once)."""
-        if self._undamped:
+        if not self._per_step:
             if self._m_solver is None:
-                self._m_solver = factorise(self.M)
+                self._m_solver = self._factorise(0.0)
             return self._m_solver
         return self._cache.get(h)
+
+    def _mass_apply(self, v: np.ndarray, h: float | None) -> np.ndarray:
+        """``M v`` with the mass of step ``h`` (a diagonal step-dependent mass: of the cache)."""
+        if self.diagonal:
+            return self.solver(0.0 if h is None else h).mass * v
+        return self.M @ v
 
     @property
     def factorisations(self) -> int:
@@ -143,13 +195,13 @@ class CentralDifference:
         self.v_half = np.zeros(self.shape)
         self.v_half_prev = self.v_half
         self.v0 = None if v0 is None else np.array(v0, float).reshape(self.shape)
-        self.Kw = self.K @ self.w
+        self.Kw = self._K_apply(self.w)
         self.h_last: float | None = None
         self.steps = 0
         self.W_ext = 0.0
         self.W_damp = 0.0
         self.dw = np.zeros(self.shape)
-        self.E_kin = 0.0 if self.v0 is None else 0.5 * float(np.vdot(self.v0, self.M @ self.v0))
+        self.E_kin = 0.0 if self.v0 is None else 0.5 * float(np.vdot(self.v0, self._mass_apply(self.v0, None)))
         self.E_strain = 0.5 * float(np.vdot(self.w, self.Kw))
 
     # ------------------------------------------------------------------ step
@@ -165,7 +217,7 @@ class CentralDifference:
         ``a``: for an undamped system, ``M^-1 (f - K w_n)`` if the caller already has it
         (:meth:`acceleration`), saving the solve; the result is the same to the bit.
         """
-        if a is None or not self._undamped:
+        if a is None or self._per_step:
             S = self.solver(h)
             v_ref = self.v_half if self.v0 is None else self.v0
             a = S.solve(self._rhs(f, v_ref))
@@ -178,7 +230,7 @@ class CentralDifference:
             v_old, v_new = v0 - half, v0 + half
             self.v0 = None
         w_new = self.w + h * v_new
-        Kw_new = self.K @ w_new
+        Kw_new = self._K_apply(w_new)
         if self.energies:
             vbar = 0.5 * (v_new + v_old)
             dw = 0.5 * (w_new - self.w_prev)
@@ -186,7 +238,7 @@ class CentralDifference:
             self.W_ext += float(np.vdot(f, dw))
             if not self._undamped:
                 self.W_damp += h * float(np.vdot(vbar, self._damp(vbar)))
-            self.E_kin = 0.5 * float(np.vdot(v_new, self.M @ v_new))
+            self.E_kin = 0.5 * float(np.vdot(v_new, self._mass_apply(v_new, h)))
             self.E_strain = 0.5 * float(np.vdot(self.w, Kw_new))
         self.w_prev, self.w, self.Kw = self.w, w_new, Kw_new
         self.v_half_prev, self.v_half = v_old, v_new
@@ -206,19 +258,29 @@ class CentralDifference:
         if self.steps == 0:
             return np.zeros(self.shape) if self.v0 is None else self.v0.copy()
         h = self.h_last
-        if a is not None and self._undamped:
+        if a is not None and not self._per_step:
             return self.v_half + (0.5 * h) * a
         if f is None:
             return 1.5 * self.v_half - 0.5 * self.v_half_prev
-        return self.v_half + (0.5 * h) * self.solver(h).solve(self._rhs(f, self.v_half))
+        return self.v_half + (0.5 * h) * self.increment(h, f)
+
+    def increment(self, h: float, f: np.ndarray) -> np.ndarray:
+        """``(v_{n+1/2} - v_{n-1/2}) / h`` that :meth:`step` ``(h, f)`` takes from the current
+        state: the scheme's acceleration at t_n, ``(M + h/2 C)^-1 (f - K w_n - C v_{n-1/2})``."""
+        return self.solver(h).solve(self._rhs(f, self.v_half))
 
     def acceleration(self, f: np.ndarray) -> np.ndarray:
-        """``M^-1 (f - K w_n - C v_n)`` at the current state, ``v_n`` from :meth:`velocity`."""
-        if self._m_solver is None:
-            self._m_solver = factorise(self.M)
+        """``M^-1 (f - K w_n - C v_n)`` at the current state, ``v_n`` from :meth:`velocity`
+        (a step-dependent mass: that of the last step)."""
+        if self._per_step and self._mass_of_step is not None:
+            S = _Diagonal(self.solver(self.h_last or 0.0).mass, None)
+        else:
+            if self._m_solver is None:
+                self._m_solver = factorise(self.M) if not self.diagonal else _Diagonal(self._col(self._diagonal_mass(0.0)), None)
+            S = self._m_solver
         if self._undamped:
-            return self._m_solver.solve(f - self.Kw)
-        return self._m_solver.solve(f - self.Kw - self._damp(self.velocity()))
+            return S.solve(f - self.Kw)
+        return S.solve(f - self.Kw - self._damp(self.velocity()))
 
     # ------------------------------------------------------------------ state
     _STATE = ("w", "w_prev", "v_half", "v_half_prev", "v0", "Kw", "h_last", "steps", "W_ext", "W_damp", "dw",

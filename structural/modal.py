@@ -1,4 +1,4 @@
-"""Modal bases (full or Craig-Bampton) and the per-mode time integrator of the template.
+"""Modal bases (full or Craig-Bampton) and the per-mode mass of the template's time scheme.
 
 Basis
     :func:`full_modes` solves ``K x = omega^2 M x`` for every DOF; :func:`craig_bampton`
@@ -10,9 +10,11 @@ Basis
     modes).  The reduced pair is diagonalised again, so both cases end as mass-normalised
     modes ``Phi`` (physical = ``Phi q``) with circular frequencies ``omega``.
 
-Integrator (:class:`ModalIntegrator`)
+Time scheme (:func:`modal_mass`)
     Each mode ``q'' + c q' + omega^2 q = f`` (``c = alpha + beta omega^2`` from Rayleigh
-    damping) is advanced by central differences on a per-mode scaled mass::
+    damping) is advanced by the one central-difference integrator
+    (:class:`structural.integrators.CentralDifference`, diagonal system) on a per-mode
+    scaled mass::
 
         mu (w_{n+1/2} - w_{n-1/2}) / h + c (w_{n+1/2} + w_{n-1/2}) / 2 = f_n - omega^2 q_n,
         q_{n+1} = q_n + h w_{n+1/2},        mu = 1 / sinc^2(omega h / 2),
@@ -43,7 +45,7 @@ import scipy.linalg as sla
 
 from .checks import SpecError
 
-__all__ = ["ModalBasis", "full_modes", "craig_bampton", "rayleigh_coefficients", "ModalIntegrator"]
+__all__ = ["ModalBasis", "full_modes", "craig_bampton", "rayleigh_coefficients", "modal_mass"]
 
 
 @attrs.frozen
@@ -115,95 +117,11 @@ def rayleigh_coefficients(f1: float, f2: float, zeta1: float, zeta2: float) -> t
     return float(alpha), float(beta)
 
 
-class ModalIntegrator:
-    """State and step of the modal scheme in the module notes (one object per model)."""
-
-    def __init__(self, omega: np.ndarray, alpha: float = 0.0, beta: float = 0.0):
-        self.omega = np.asarray(omega, float)
-        self.w2 = self.omega**2
-        self.c = alpha + beta * self.w2
-        self._h = math.nan
-        n = len(self.omega)
-        self.q = np.zeros(n)
-        self.q_prev = np.zeros(n)
-        self.w_half = np.zeros(n)
-        self.w_half_prev = np.zeros(n)
-        self.E_kin = 0.0
-        self.E_strain = 0.0
-        self.W_ext = 0.0
-        self.W_damp = 0.0
-
-    # ------------------------------------------------------------------ set-up
-    def start(self, q0: np.ndarray) -> None:
-        """Start at rest at ``q0`` (``q_{-1} = q_0``, ``w_{-1/2} = 0``)."""
-        self.q = np.array(q0, float)
-        self.q_prev = self.q.copy()
-        self.w_half = np.zeros_like(self.q)
-        self.w_half_prev = np.zeros_like(self.q)
-        self.E_kin = 0.0
-        self.E_strain = 0.5 * float(self.w2 @ (self.q * self.q))
-        self.W_ext = 0.0
-        self.W_damp = 0.0
-
-    def _coefficients(self, h: float) -> None:
-        x = self.omega * h / 2
-        sinc = np.ones_like(x)
-        nz = x > 0
-        sinc[nz] = np.sin(x[nz]) / x[nz]
-        mu = 1.0 / sinc**2
-        self._h = h
-        self._mu = mu
-        den = mu + self.c * h / 2
-        self._a = (mu - self.c * h / 2) / den  # on w_{n-1/2}
-        self._b = h / den  # on (f - omega^2 q)
-        self._inv = 1.0 / den
-
-    def max_step(self) -> float:
-        """``2 / omega_max``: beyond it the highest retained mode is under-resolved, and the
-        margin that keeps the coupled central-difference scheme stable is gone."""
-        wmax = float(np.max(self.omega)) if len(self.omega) else 0.0
-        return 2.0 / wmax if wmax > 0 else math.inf
-
-    # ------------------------------------------------------------------ step
-    def velocity(self) -> np.ndarray:
-        """Modal velocity estimate at t_n (depends on no input)."""
-        return 1.5 * self.w_half - 0.5 * self.w_half_prev
-
-    def acceleration(self, f: np.ndarray, h: float) -> np.ndarray:
-        """Modal acceleration at t_n, ``(w_{n+1/2} - w_{n-1/2}) / h``, under modal force ``f``."""
-        if h != self._h:
-            self._coefficients(h)
-        return (f - self.w2 * self.q - self.c * self.w_half) * self._inv
-
-    def step(self, f: np.ndarray, h: float) -> np.ndarray:
-        """Advance t_n -> t_n + h under the modal force ``f`` at t_n.
-
-        Returns ``(q_{n+1} - q_{n-1}) / 2``: a part ``f_k`` of the force did the work
-        ``f_k . (that)`` in this step.
-        """
-        if h != self._h:
-            self._coefficients(h)
-        q = self.q
-        w_new = self._a * self.w_half + self._b * (f - self.w2 * q)
-        q_new = q + h * w_new
-        wbar = 0.5 * (w_new + self.w_half)
-        dq = 0.5 * (q_new - self.q_prev)
-        self.W_ext += float(f @ dq)
-        self.W_damp += h * float(self.c @ (wbar * wbar))
-        self.q_prev, self.q = q, q_new
-        self.w_half_prev, self.w_half = self.w_half, w_new
-        self.E_kin = 0.5 * float(self._mu @ (w_new * w_new))
-        self.E_strain = 0.5 * float(self.w2 @ (q * q_new))
-        return dq
-
-    # ------------------------------------------------------------------ state
-    def state(self) -> dict[str, Any]:
-        return {k: (v.copy() if isinstance(v, np.ndarray) else v)
-                for k, v in vars(self).items() if k in _STATE}
-
-    def set_state(self, s: dict[str, Any]) -> None:
-        for k, v in s.items():
-            setattr(self, k, v.copy() if isinstance(v, np.ndarray) else v)
-
-
-_STATE = ("q", "q_prev", "w_half", "w_half_prev", "E_kin", "E_strain", "W_ext", "W_damp")
+def modal_mass(omega: np.ndarray, h: float) -> np.ndarray:
+    """Per-mode scaled mass ``mu = 1 / sinc^2(omega h / 2)`` of the modal scheme (module notes)
+    for unit modal masses; 1 for zero-frequency modes and for ``h = 0``."""
+    x = np.asarray(omega, float) * (h / 2)
+    sinc = np.ones_like(x)
+    nz = x > 0
+    sinc[nz] = np.sin(x[nz]) / x[nz]
+    return 1.0 / sinc**2

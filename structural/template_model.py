@@ -37,7 +37,8 @@ import scipy.linalg as sla
 
 from .checks import SpecError
 from .frame import Element, Mesh, assemble, free_dofs, pinned, rigid_body_mass, subdivide
-from .modal import ModalIntegrator, craig_bampton, full_modes, rayleigh_coefficients
+from .integrators import CentralDifference
+from .modal import craig_bampton, full_modes, modal_mass, rayleigh_coefficients
 from .sections import Material, Section, plate_girder, tube
 
 __all__ = [
@@ -532,13 +533,18 @@ class TemplateModel:
         self._Gb = self.phi[self.boundary, :]  # (6 n_sleeves, m): sleeve DOFs from modal coordinates
         alpha, beta = rayleigh_coefficients(*damping) if damping else (0.0, 0.0)
         self.alpha, self.beta = alpha, beta
-        self.integ = ModalIntegrator(self.omega, alpha, beta)
+        self.c_modal = alpha + beta * self.omega**2
+        # the one central-difference integrator on the diagonal modal system, with the
+        # step-dependent modal mass that makes it Gautschi's scheme (structural.modal)
+        omega = self.omega
+        self.integ = CentralDifference(lambda h: modal_mass(omega, h), omega**2,
+                                       self.c_modal if (alpha or beta) else None)
         self._h = 0.0
         acc = [self.point_row(a.node, np.asarray(a.position), np.asarray(a.direction)) for a in spec.accelerometers]
         self._C_acc = np.array(acc).reshape(len(acc), self.phi.shape[1])
         self.W_sleeve = 0.0
         self.W_gravity = 0.0
-        self.integ.start(np.zeros(len(self.omega)))
+        self.integ.reset()
 
     # ------------------------------------------------------------------ topology helpers
     def dofs(self, node: str) -> np.ndarray:
@@ -582,31 +588,40 @@ class TemplateModel:
         q0 = np.zeros_like(f)
         nz = self.omega > 0
         q0[nz] = f[nz] / self.omega[nz] ** 2
-        self.integ.start(q0)
+        self.start(q0)
+
+    def start(self, q0: np.ndarray | None = None) -> None:
+        """Start at rest at the modal coordinates ``q0`` (default zero); zero the works."""
+        self.integ.reset(q0)
         self.W_sleeve = 0.0
         self.W_gravity = 0.0
 
     # ------------------------------------------------------------------ dynamics
     def max_step(self) -> float:
-        return self.integ.max_step()
+        """``2 / omega_max``: beyond it the highest retained mode is under-resolved, and the
+        margin that keeps the coupled central-difference scheme stable is gone."""
+        wmax = float(np.max(self.omega)) if len(self.omega) else 0.0
+        return 2.0 / wmax if wmax > 0 else math.inf
 
     def step(self, h: float, loads: np.ndarray) -> None:
         """Advance t_n -> t_n + h with the sleeve loads at t_n."""
         fs = self._modal_load(loads)
-        dq = self.integ.step(fs + self.fg_modal, h)
+        integ = self.integ
+        integ.step(h, fs + self.fg_modal)
+        dq = integ.dw  # (q_{n+1} - q_{n-1}) / 2: a part f_k of the force did the work f_k . dq
         self.W_sleeve += float(fs @ dq)
         self.W_gravity += float(self.fg_modal @ dq)
         self._h = h
 
     def sleeve_displacement(self) -> np.ndarray:
         """(n_sleeves, 6): translations (m) and rotations (rad) of the coupled sleeves at t_n."""
-        return (self._Gb @ self.integ.q).reshape(-1, 6)
+        return (self._Gb @ self.integ.w).reshape(-1, 6)
 
     def sleeve_velocity(self) -> np.ndarray:
         return (self._Gb @ self.integ.velocity()).reshape(-1, 6)
 
     def modal_acceleration(self, loads: np.ndarray) -> np.ndarray:
-        return self.integ.acceleration(self._modal_load(loads) + self.fg_modal, self._h)
+        return self.integ.increment(self._h, self._modal_load(loads) + self.fg_modal)
 
     def sleeve_acceleration(self, loads: np.ndarray) -> np.ndarray:
         """(n_sleeves, 6) accelerations at t_n under the loads at t_n (as the next step uses them)."""
@@ -619,7 +634,7 @@ class TemplateModel:
     def displacement(self) -> np.ndarray:
         """Every mesh DOF at t_n (held DOFs 0)."""
         u = np.zeros(self.tm.mesh.n_dof)
-        u[self.free] = self.phi @ self.integ.q
+        u[self.free] = self.phi @ self.integ.w
         return u
 
     # ------------------------------------------------------------------ energies
@@ -648,7 +663,7 @@ class TemplateModel:
         return f if n is None else f[:n]
 
     def state(self) -> dict[str, Any]:
-        return {"integ": self.integ.state(), "W_sleeve": self.W_sleeve, "W_gravity": self.W_gravity, "h": self._h}
+        return {"integ": self.integ.get_state(), "W_sleeve": self.W_sleeve, "W_gravity": self.W_gravity, "h": self._h}
 
     def set_state(self, s: dict[str, Any]) -> None:
         self.integ.set_state(s["integ"])
