@@ -1,39 +1,99 @@
-"""Cost of one time step of the pile + soil component at the default mesh (dz = 0.5 m).
+"""Cost of one time step of the pile + soil at the default mesh (dz = 0.5 m), against the
+compiled kernel of the same scheme timed in the same run.
 
-Figures in microseconds per step, measured in this run and printed as ratios to the
-first (the baseline):
+Figures in microseconds per step (best of ``--repeat``), printed with their ratios:
 
-* ``model, no energies``: :meth:`structural.pile_model.PileModel.step` with
-  ``energies=False`` (axial + both lateral planes, the motion only);
-* ``model``: the same with the energy and work bookkeeping;
-* ``component``: ``Pile.do_step`` (the model step plus publishing every output port);
-* ``master``: a whole ``run_isolated`` with scripted ``F_head`` and ``Q_head_x`` and the head
+* ``kernel floor``: :func:`structural.kernels.pile_step` called from a compiled loop, many
+  steps per call (no Python at all: the floor of the compiled scheme; needs numba);
+* ``kernel, one call per step``: the same kernel called from Python once per step;
+* ``model``: :meth:`structural.pile_model.PileModel.step` with and without the energy and
+  work bookkeeping (target: within 2x of the floor);
+* ``numpy model``: the same model on the pure-numpy path (no kernel; the reference the
+  tests compare the kernel with);
+* ``component``: ``Pile.do_step`` (model step plus publishing every output port; target:
+  at most 20 % above the model step);
+* ``run_isolated``: a whole run with scripted ``F_head`` and ``Q_head_x`` and the head
   outputs recorded every step (master, script source and recording included).
 
-Also prints the Courant limit ``max_step()``.  Run ``python benchmarks/pile_step.py``.
+Run ``python benchmarks/pile_step.py [--steps N]``.
 """
 
 from __future__ import annotations
 
+import argparse
 import math
+import sys
 import time
 import warnings
+from pathlib import Path
 
 import numpy as np
 
-
-def model_loop(model: object, n: int, h: float) -> float:
-    q = np.zeros(len(model.sleeve_index))
-    model.step(h, 0.0, 0.0, 0.0, q, q)  # factorise once
-    t0 = time.perf_counter()
-    for _ in range(n):
-        model.step(h, 1e5, 1e3, 0.0, q, q)
-    return (time.perf_counter() - t0) / n * 1e6
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 
-def main(n: int = 20000) -> None:
+def per_step(fn, n: int, repeat: int) -> float:
+    fn()
+    best = math.inf
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        for _ in range(n):
+            fn()
+        best = min(best, (time.perf_counter() - t0) / n * 1e6)
+    return best
+
+
+def kernel_times(m, h: float, n: int, repeat: int) -> tuple[float, float]:
+    """(floor, one call per step) of the pile kernel on the model's own constants and state."""
+    from structural import kernels
+
+    ax, lat = m.axial, m.lateral
+    q = np.zeros(len(m.sleeve_index))
+    nn = m.n_nodes
+    args = (h, 1e5, 1e3, 0.0, q, q, m.sleeve_nodes.start, m.energies, ax.kernel_constants(h), lat.kernel_constants(h),
+            np.empty(nn), np.empty((nn, 2)), m.f_grav_ax, np.ascontiguousarray(m.f_grav_lat),
+            ax.w.copy(), ax.w_prev.copy(), ax.v_half.copy(), lat.w.copy(), lat.w_prev.copy(), lat.v_half.copy(),
+            np.empty((4, nn)), np.empty((4, nn, 2)), np.empty(nn), np.empty((nn, 2)))
+    one = per_step(lambda: kernels.pile_step(*args), n, repeat)
+    if not kernels.NUMBA:
+        return math.nan, one
+    import numba
+
+    @numba.njit
+    def loop(steps, args):
+        # the state advances in place here: the same arithmetic, no allocation, no Python
+        (h, F, Qx, Qy, qx, qy, s0, en, Cax, Clat, fax, flat, gax, glat, w, wp, v, u, up, vu, oax, olat, tax, tlat) = args
+        s = 0.0
+        for _ in range(steps):
+            e = kernels.pile_step(h, F, Qx, Qy, qx, qy, s0, en, Cax, Clat, fax, flat, gax, glat, w, wp, v, u, up, vu,
+                                  oax, olat, tax, tlat)
+            wp[:] = w
+            w[:] = oax[0]
+            v[:] = oax[1]
+            up[:] = u
+            u[:] = olat[0]
+            vu[:] = olat[1]
+            s += e[0]
+        return s
+
+    loop(2, args)
+    best = math.inf
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        loop(n, args)
+        best = min(best, (time.perf_counter() - t0) / n * 1e6)
+    return best, one
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--steps", type=int, default=20000)
+    ap.add_argument("--repeat", type=int, default=3)
+    args = ap.parse_args()
+    n, rep = args.steps, args.repeat
     from components.pile import Pile
     from cosim.testing import run_isolated
+    from structural import kernels
     from structural.pile_model import PileModel
 
     p = Pile()
@@ -41,16 +101,22 @@ def main(n: int = 20000) -> None:
     p.initialise()
     h = 5e-5
     m = p.model
-    t_base = model_loop(PileModel(m.spec, energies=False), n, h)
-    t_model = model_loop(m, n, h)
+    q = np.zeros(len(m.sleeve_index))
 
-    p.setup(0.0)
-    p.initialise()
+    def model_time(model: PileModel) -> float:
+        model.step(h, 0.0, 0.0, 0.0, q, q)  # factorise once
+        return per_step(lambda: model.step(h, 1e5, 1e3, 0.0, q, q), n, rep)
+
+    t_floor, t_one = kernel_times(m, h, n, rep) if m.kernel else (math.nan, math.nan)
+    t_model = model_time(m)
+    t_noen = model_time(PileModel(m.spec, energies=False))
+    numpy_model = PileModel(m.spec)
+    for integ in (numpy_model.axial, numpy_model.lateral):  # the pure-numpy path
+        integ._band = None
+    numpy_model.kernel = False
+    t_numpy = model_time(numpy_model)
     p.do_step(0.0, h)
-    t0 = time.perf_counter()
-    for i in range(n):
-        p.do_step(i * h, h)
-    t_comp = (time.perf_counter() - t0) / n * 1e6
+    t_comp = per_step(lambda: p.do_step(0.0, h), n, rep)
 
     T = 2e-3
     with warnings.catch_warnings():
@@ -63,11 +129,18 @@ def main(n: int = 20000) -> None:
         )
         t_master = (time.perf_counter() - t0) / n * 1e6
 
-    print(f"nodes {m.n_nodes}, sleeve nodes {len(m.sleeve_index)}, Courant limit {p.max_step():.4e} s")
-    print(f"model step, no energies {t_base:7.1f} us   ratio 1.00 (baseline)")
-    print(f"model step              {t_model:7.1f} us   ratio {t_model / t_base:5.2f}")
-    print(f"component step          {t_comp:7.1f} us   ratio {t_comp / t_base:5.2f}")
-    print(f"run_isolated            {t_master:7.1f} us   ratio {t_master / t_base:5.2f} (master, script, recording)")
+    base = t_floor if math.isfinite(t_floor) else t_model
+    print(f"nodes {m.n_nodes}, sleeve nodes {len(m.sleeve_index)}, Courant limit {p.max_step():.4e} s; "
+          f"kernels {'compiled (numba)' if kernels.NUMBA else 'NOT compiled (numba missing): numpy path'}")
+    print(f"kernel floor (compiled loop)   {t_floor:7.2f} us   ratio 1.00 (baseline)")
+    print(f"kernel, one call per step      {t_one:7.2f} us   ratio {t_one / base:5.2f}")
+    print(f"model step, no energies        {t_noen:7.2f} us   ratio {t_noen / base:5.2f}")
+    print(f"model step                     {t_model:7.2f} us   ratio {t_model / base:5.2f}  (target <= 2: "
+          f"{'met' if t_model <= 2 * base else 'NOT met'})")
+    print(f"numpy model step (no kernel)   {t_numpy:7.2f} us   ratio {t_numpy / base:5.2f}")
+    print(f"component step                 {t_comp:7.2f} us   ratio {t_comp / base:5.2f}  (wrapper "
+          f"+{(t_comp / t_model - 1) * 100:.0f} % over the model; target <= 20 %)")
+    print(f"run_isolated                   {t_master:7.2f} us   ratio {t_master / base:5.2f} (master, script, recording)")
 
 
 if __name__ == "__main__":

@@ -50,6 +50,7 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from . import kernels
 from .stepcache import Solver, StepCache, factorise
 
 __all__ = ["CentralDifference", "stable_step"]
@@ -100,8 +101,11 @@ class CentralDifference:
     are rebound, never mutated, so a caller may keep references (views) to a previous state.
     """
 
+    #: largest half-bandwidth of M and K for which the compiled band kernel is used
+    KERNEL_BANDWIDTH = kernels.P
+
     def __init__(self, M: Any, K: Any, c: Any = None, *, shape: tuple[int, ...] | None = None,
-                 energies: bool = True, rtol: float = 1e-9):
+                 energies: bool = True, rtol: float = 1e-9, kernel: bool | None = None):
         self._mass_of_step = M if callable(M) else None
         self.diagonal = callable(M) or np.ndim(M) == 1
         n = K.shape[0]
@@ -142,6 +146,17 @@ class CentralDifference:
         # a step-dependent mass makes even the undamped solver depend on h
         self._per_step = not self._undamped or self._mass_of_step is not None
         self._cache: StepCache[Any] = StepCache(self._factorise, rtol=rtol)
+        self._band: tuple[Any, ...] | None = None
+        if kernel is None:
+            kernel = kernels.NUMBA
+        if kernel and not self.diagonal and self._C is None:
+            p, pm = kernels.half_bandwidth(K), kernels.half_bandwidth(M)
+            if max(p, pm) <= self.KERNEL_BANDWIDTH:
+                c_k = np.zeros(0) if self._c_vec is None else np.ascontiguousarray(self._c_vec.ravel())
+                self._band = (kernels.band(K), c_k if c_k.shape[0] else np.zeros(n), kernels.band(M))
+                self._band_cache: StepCache[Any] = StepCache(self._band_factor, rtol=rtol)
+        self.kernel = self._band is not None
+        self._tmp = np.empty(self.shape)
         self.reset()
 
     # ------------------------------------------------------------------ set-up
@@ -169,6 +184,15 @@ class CentralDifference:
             A = self.M
         return factorise(A)
 
+    def _band_factor(self, h: float) -> np.ndarray:
+        Kb, c, Mb = self._band
+        A = sp.csr_matrix(self.M) + sp.diags(0.5 * h * c)
+        return kernels.pack(Kb, *kernels.cholesky_band(A), c, Mb)
+
+    def kernel_constants(self, h: float) -> np.ndarray:
+        """The packed constants (:func:`structural.kernels.pack`) of the band kernel for step ``h``."""
+        return self._band_cache.get(h)
+
     def solver(self, h: float) -> Any:
         """The (cached) solver of ``M + h/2 C`` for step ``h`` (undamped: of ``M``, built once)."""
         if not self._per_step:
@@ -185,8 +209,10 @@ class CentralDifference:
 
     @property
     def factorisations(self) -> int:
-        """How many times ``M + h/2 C`` (or ``M``) has been factorised."""
-        return self._cache.builds + (self._m_solver is not None)
+        """How many times ``M + h/2 C`` (or ``M``) has been factorised (for the numpy solver or
+        for the band kernel)."""
+        band = self._band_cache.builds if self._band is not None else 0
+        return self._cache.builds + band + (self._m_solver is not None)
 
     def reset(self, w0: np.ndarray | None = None, v0: np.ndarray | None = None) -> None:
         """State ``w0`` (default zero); at rest (``v_{-1/2} = 0``) or, with ``v0``, moving at ``v0``."""
@@ -217,6 +243,9 @@ class CentralDifference:
         ``a``: for an undamped system, ``M^-1 (f - K w_n)`` if the caller already has it
         (:meth:`acceleration`), saving the solve; the result is the same to the bit.
         """
+        if self._band is not None and a is None and self.v0 is None:
+            self._kernel_step(h, f)
+            return
         if a is None or self._per_step:
             S = self.solver(h)
             v_ref = self.v_half if self.v0 is None else self.v0
@@ -242,6 +271,27 @@ class CentralDifference:
             self.E_strain = 0.5 * float(np.vdot(self.w, Kw_new))
         self.w_prev, self.w, self.Kw = self.w, w_new, Kw_new
         self.v_half_prev, self.v_half = v_old, v_new
+        self.h_last = h
+        self.steps += 1
+
+    def _kernel_step(self, h: float, f: np.ndarray) -> None:
+        """:meth:`step` by the compiled band kernel (the same arithmetic in one pass)."""
+        out = np.empty((4,) + self.shape)
+        e = kernels.cd_step_any(h, np.ascontiguousarray(f, float), self.w, self.w_prev, self.v_half,
+                                self._band_cache.get(h), self.energies, out, self._tmp)
+        self.advance(h, out, e)
+
+    def advance(self, h: float, out: np.ndarray, energies: tuple[float, ...]) -> None:
+        """Take the step a band kernel computed: ``out`` = (w_new, v_new, Kw_new, dw) and
+        ``energies`` = (E_kin, E_strain, dW_ext, dW_damp) (ignored without energies)."""
+        w_new, v_new, Kw_new, dw = out
+        if self.energies:
+            self.dw = dw
+            self.E_kin, self.E_strain = energies[0], energies[1]
+            self.W_ext += energies[2]
+            self.W_damp += energies[3]
+        self.w_prev, self.w, self.Kw = self.w, w_new, Kw_new
+        self.v_half_prev, self.v_half = self.v_half, v_new
         self.h_last = h
         self.steps += 1
 

@@ -46,6 +46,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from . import kernels
 from .beams import rayleigh_beam_matrices
 from .checks import SpecError, finite, non_negative, positive
 from .integrators import CentralDifference, stable_step
@@ -177,10 +178,12 @@ class PileModel:
     Axial state: ``w`` (N+1,); lateral state: ``u`` (N+1, 2) for the x and y planes (same
     matrices).  :meth:`step` advances by ``h`` with loads at ``t_n``.  ``energies=False``
     skips the energy and work bookkeeping (the motion is the same; the energy attributes
-    then stay at their start values).
+    then stay at their start values).  ``kernel``: step with the compiled band kernel
+    (:mod:`structural.kernels`; default: when numba is installed) or on the numpy path;
+    the two agree to round-off.
     """
 
-    def __init__(self, spec: PileSpec, energies: bool = True):
+    def __init__(self, spec: PileSpec, energies: bool = True, kernel: bool | None = None):
         self.spec = spec
         geo = spec.geometry
         self.dz = dz = geo.dz
@@ -282,9 +285,18 @@ class PileModel:
         self.axial_supported = bool(np.any(k_ax_diag > 0))
         self.lateral_supported = bool(k_l > 0 and np.count_nonzero(self.in_soil) >= 2)
         self.energies = energies
-        self.axial = CentralDifference(self.M_ax, self.K_ax, self.c_ax, energies=energies)
-        self.lateral = CentralDifference(self.M_lat, self.K_lat, self.c_lat, shape=(n, 2), energies=energies)
+        self.axial = CentralDifference(self.M_ax, self.K_ax, self.c_ax, energies=energies, kernel=kernel)
+        self.lateral = CentralDifference(self.M_lat, self.K_lat, self.c_lat, shape=(n, 2), energies=energies,
+                                         kernel=kernel)
         self._max_step: float | None = None
+        # one compiled call per step when both integrators run the band kernel
+        self.kernel = self.axial.kernel and self.lateral.kernel
+        if self.kernel:
+            self._f_ax = np.empty(n)
+            self._f_lat = np.empty((n, 2))
+            self._tmp_ax = np.empty(n)
+            self._tmp_lat = np.empty((n, 2))
+            self._g_lat = np.ascontiguousarray(self.f_grav_lat)
         self.reset()
 
     # ------------------------------------------------------------------ matrices
@@ -351,6 +363,21 @@ class PileModel:
 
     def step(self, h: float, F_head: float, Q_x: float, Q_y: float, q_x: np.ndarray, q_y: np.ndarray) -> None:
         """Advance from t_n to t_n + h with the inputs held at their t_n values."""
+        if self.kernel:
+            ax, lat = self.axial, self.lateral
+            out_ax = np.empty((4, self.n_nodes))
+            out_lat = np.empty((4, self.n_nodes, 2))
+            e = kernels.pile_step(h, F_head, Q_x, Q_y, q_x, q_y, self.sleeve_nodes.start, self.energies,
+                                  ax.kernel_constants(h), lat.kernel_constants(h), self._f_ax, self._f_lat,
+                                  self.f_grav_ax, self._g_lat, ax.w, ax.w_prev, ax.v_half, lat.w, lat.w_prev,
+                                  lat.v_half, out_ax, out_lat, self._tmp_ax, self._tmp_lat)
+            ax.advance(h, out_ax, e[0:4])
+            lat.advance(h, out_lat, e[4:8])
+            if self.energies:
+                self.W_F_head += e[8]
+                self.W_Q_head += e[9]
+                self.W_sleeve += e[10]
+            return
         f, fl = self.loads(F_head, Q_x, Q_y, q_x, q_y)
         self.axial.step(h, f)
         self.lateral.step(h, fl)

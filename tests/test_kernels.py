@@ -1,0 +1,109 @@
+"""The band kernels (structural.kernels) against the numpy path of the same integrator.
+
+The kernels run compiled when numba is installed and as plain Python otherwise; either way
+they must reproduce the numpy path (sparse products, dense inverse) to round-off.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+
+from structural import kernels
+from structural.integrators import CentralDifference, stable_step
+from structural.pile_model import PileGeometry, PileModel, PileSpec
+
+
+def _close(a, b, scale, tol=1e-12):
+    return float(np.max(np.abs(np.asarray(a) - np.asarray(b)))) <= tol * scale
+
+
+def beam(n: int = 30) -> tuple[sp.csr_matrix, sp.csr_matrix]:
+    """A pentadiagonal K (second differences squared) and a tridiagonal M, both SPD."""
+    D = sp.diags([np.ones(n - 1), -2 * np.ones(n), np.ones(n - 1)], [-1, 0, 1])
+    K = (1e4 * (D @ D) + sp.eye(n)).tocsr()
+    M = (sp.diags(np.full(n, 2.0)) + 0.1 * sp.diags([np.ones(n - 1), -2 * np.ones(n), np.ones(n - 1)], [-1, 0, 1])).tocsr()
+    return M, K
+
+
+@pytest.mark.parametrize("shape", [(30,), (30, 2)])
+def test_band_kernel_step_equals_the_numpy_step(shape):
+    M, K = beam()
+    c = np.linspace(0.0, 5.0, 30)
+    fast = CentralDifference(M, K, c, shape=shape, kernel=True)
+    ref = CentralDifference(M, K, c, shape=shape, kernel=False)
+    assert fast.kernel and not ref.kernel
+    rng = np.random.default_rng(4)
+    w0 = 1e-2 * rng.standard_normal(shape)
+    fast.reset(w0)
+    ref.reset(w0)
+    h = 0.9 * stable_step(M, K)
+    for i in range(300):
+        f = rng.standard_normal(shape) * math.sin(0.1 * i)
+        fast.step(h, f)
+        ref.step(h, f)
+    wscale = float(np.max(np.abs(ref.w)))
+    vscale = float(np.max(np.abs(ref.v_half)))
+    escale = max(ref.E_kin + ref.E_strain, abs(ref.W_ext))
+    assert _close(fast.w, ref.w, wscale) and _close(fast.w_prev, ref.w_prev, wscale)
+    assert _close(fast.v_half, ref.v_half, vscale) and _close(fast.Kw, ref.Kw, float(np.max(np.abs(ref.Kw))))
+    for name in ("E_kin", "E_strain", "W_ext", "W_damp"):
+        assert _close(getattr(fast, name), getattr(ref, name), escale), name
+    assert fast.W_damp > 1e-3 * escale  # the dashpots did work
+    assert fast.factorisations == 1
+
+
+def test_band_storage_and_factor_reproduce_the_matrix():
+    M, K = beam(12)
+    B = kernels.band(K)
+    x = np.random.default_rng(5).standard_normal((12, 2))
+    out = np.empty_like(x)
+    kernels.band_matvec(B, x.ravel(), out.ravel())
+    assert np.allclose(out, K @ x, rtol=1e-14, atol=1e-12 * np.abs(K).max())
+    L, dinv = kernels.cholesky_band(M + sp.eye(12))
+    Ld = np.diag(L[0]) + np.diag(L[1, :-1], -1) + np.diag(L[2, :-2], -2)
+    assert np.allclose(Ld @ Ld.T, (M + sp.eye(12)).toarray(), rtol=1e-14, atol=1e-14)
+    with pytest.raises(ValueError, match="half-bandwidth"):
+        kernels.band(sp.diags([np.ones(9)], [3], shape=(12, 12)))
+
+
+def test_pile_model_kernel_step_equals_the_numpy_path_with_loads_and_works():
+    # a coarse pile keeps the plain-Python kernel quick where numba is missing
+    spec = PileSpec(geometry=PileGeometry(pile_length=20.0, follower_length=2.0, penetration=12.0, dz=1.0),
+                    sleeve_top_above_mudline=3.0, sleeve_height=2.0, gauge_depths=(1.0, 5.0, 10.0))
+    fast = PileModel(spec, kernel=True)
+    ref = PileModel(spec, kernel=False)
+    assert fast.kernel and not ref.kernel
+    ns = len(fast.sleeve_index)
+    q = np.linspace(1.0, 2.0, ns)
+    for m in (fast, ref):
+        m.static_equilibrium(1e5, 0.0, 0.0, np.zeros(ns), np.zeros(ns))
+    h = 0.9 * fast.max_step()
+    for i in range(200):
+        F = 1e6 * math.sin(math.pi * i / 50) ** 2 if i < 50 else 0.0
+        args = (h, F, 1e3 * math.sin(0.2 * i), -5e2, 1e3 * q * math.cos(0.1 * i), -2e2 * q)
+        fast.step(*args)
+        ref.step(*args)
+    for a, b in ((fast.w, ref.w), (fast.u, ref.u), (fast.velocity(), ref.velocity()),
+                 (fast.lateral_velocity(), ref.lateral_velocity())):
+        assert _close(a, b, float(np.max(np.abs(b))))
+    scale = max(ref.E_kin_ax + ref.E_strain_ax, ref.E_kin_lat + ref.E_strain_lat, abs(ref.W_F_head))
+    for name in ("E_kin_ax", "E_strain_ax", "W_ext_ax", "W_damp_ax", "E_kin_lat", "E_strain_lat", "W_ext_lat",
+                 "W_damp_lat", "W_F_head", "W_Q_head", "W_sleeve"):
+        assert _close(getattr(fast, name), getattr(ref, name), scale), name
+    assert abs(ref.W_sleeve) > 1e-6 * scale and abs(ref.W_Q_head) > 1e-6 * scale
+
+
+def test_the_kernels_run_compiled_when_numba_is_installed():
+    try:
+        import numba  # noqa: F401
+    except ImportError:
+        pytest.skip("numba is not installed: the kernels run as plain Python (compared above)")
+    if os.environ.get("PILECOSIM_NO_NUMBA"):
+        pytest.skip("numba disabled by PILECOSIM_NO_NUMBA")
+    assert kernels.NUMBA and hasattr(kernels.cd_step, "signatures")
+    assert PileModel(PileSpec()).kernel
