@@ -1,18 +1,20 @@
-"""Cost of the hammer component per macro step, and the master's share of a run.
+"""Cost of the hammer per macro step against a compiled kernel of the same scheme.
 
 Usage::
 
     python benchmarks/hammer_step.py [--steps N] [--dz 0.25] [--substeps 1]
 
-Four timings at the default mesh (dz = 0.25 m: 27 ram + 39 casing nodes + anvil), all
-measured in this run and printed as ratios to the first:
+Timings at the default mesh (dz = 0.25 m: 27 ram + 39 casing nodes + anvil), all measured
+in this run (best of ``--repeat``) and printed as ratios to the first:
 
-0. *integrator*: the bare :class:`structural.integrators.CentralDifference` step on the
-   hammer's matrices (the baseline: the arithmetic every step needs);
-1. *model*: :meth:`structural.hammer_model.HammerModel.evaluate` + ``step`` (contacts,
-   monitoring) with a scripted follower-top motion;
-2. *component*: ``evaluate()`` + ``do_step()`` of :class:`components.hammer.Hammer`;
-3. *run*: a full :meth:`cosim.system.System.run` of the hammer on a dashpot pile
+0. *compiled floor*: the hammer's whole step (contacts, loads, monitoring, leapfrog kick)
+   from :mod:`structural.kernels` in one compiled loop, many steps per call (needs numba);
+1. *model*: :meth:`structural.hammer_model.HammerModel.evaluate` + ``step`` with a
+   scripted follower-top motion (target: within 3x of the floor);
+2. *numpy model*: the same on the pure-numpy path (no kernel);
+3. *component*: ``evaluate()`` + ``do_step()`` of :class:`components.hammer.Hammer`
+   (target: at most 20 % above the model);
+4. *run*: a full :meth:`cosim.system.System.run` of the hammer on a dashpot pile
    (:class:`components.testing_parts.DashpotPile`) recording F_head, so the master's
    propagation, recording and the pile are included.
 """
@@ -21,14 +23,21 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 import time
+from pathlib import Path
 
-from components.hammer import Hammer
-from components.testing_parts import DashpotPile, pile_impedance
-from cosim.system import System
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from components.hammer import Hammer  # noqa: E402
+from components.testing_parts import DashpotPile, pile_impedance  # noqa: E402
+from cosim.system import System  # noqa: E402
+from structural import kernels  # noqa: E402
 
 
-def bare_loop(ham: Hammer, n: int, h: float) -> float:
+def component_loop(ham: Hammer, n: int, h: float) -> float:
     ham.setup(0.0)
     ham.initialise()
     t0 = time.perf_counter()
@@ -40,10 +49,13 @@ def bare_loop(ham: Hammer, n: int, h: float) -> float:
     return (time.perf_counter() - t0) / n
 
 
-def model_loop(ham: Hammer, n: int, h: float) -> float:
+def model_loop(ham: Hammer, n: int, h: float, kernel: bool = True) -> float:
     ham.setup(0.0)
-    ham.initialise()
     m = ham.model
+    if not kernel:
+        m.integrator._band = None
+        m.integrator.kernel = False
+    ham.initialise()
     t0 = time.perf_counter()
     for i in range(n):
         w = 1.0 * i * h
@@ -52,15 +64,47 @@ def model_loop(ham: Hammer, n: int, h: float) -> float:
     return (time.perf_counter() - t0) / n
 
 
-def integrator_loop(ham: Hammer, n: int, h: float) -> float:
+def floor_loop(ham: Hammer, n: int, h: float) -> float:
+    """The same scheme compiled end to end: per step the three contact springs, the loads,
+    the monitoring (``hammer_monitor``) and the kick (``cd_kick``)."""
+    if not kernels.NUMBA:
+        return math.nan
+    import numba
+
     ham.setup(0.0)
     ham.initialise()
-    integ = ham.model.integrator
-    f = ham.model.f_g.copy()
-    integ.step(h, f)
+    m = ham.model
+    s = m.spec
+    C = m.integrator.kernel_constants(h)
+
+    @numba.njit
+    def loop(steps, h, C, w, v, Kw, f_g, m_row, nR, iR, iS, iA, kA, kH):
+        n = w.shape[0]
+        loads, a, vm, Mv, out = np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty((3, n))
+        acc = 0.0
+        for i in range(steps):
+            w_f = 1.0 * i * h
+            p_ra = max(kA * (w[iR] - w[iA]), 0.0)
+            p_sh = max(kH * (w[iS] - w[iA]), 0.0)
+            f = max(kA * (w[iA] - w_f), 0.0)
+            loads[:] = f_g
+            loads[iR] -= p_ra
+            loads[iS] -= p_sh
+            loads[iA] += p_ra + p_sh - f
+            e = kernels.hammer_monitor(C, loads, Kw, w, v, 0.5 * h, nR, m_row, f_g, a, vm, Mv)
+            kernels.cd_kick(h, h, a, w, v, C, out)
+            w[:] = out[0]
+            v[:] = out[1]
+            Kw[:] = out[2]
+            acc += e[1] + f
+        return acc
+
+    integ = m.integrator
+    args = (h, C, integ.w.copy(), m.v0_vec.copy(), integ.Kw.copy(), m.f_g, m.m_row, m.nR, m.iR, m.iS, m.iA, s.k_A, s.k_H)
+    loop(2, *args)
+    args = (h, C, integ.w.copy(), m.v0_vec.copy(), integ.Kw.copy(), m.f_g, m.m_row, m.nR, m.iR, m.iS, m.iA, s.k_A, s.k_H)
     t0 = time.perf_counter()
-    for _ in range(n):
-        integ.step(h, f, integ.acceleration(f))
+    loop(n, *args)
     return (time.perf_counter() - t0) / n
 
 
@@ -90,20 +134,28 @@ def main() -> None:
     probe.setup(0.0)
     m = probe.model
     print(f"hammer mesh: dz = {args.dz} m, {m.nR} ram + {m.nC} casing nodes + anvil = {m.n} DOF; "
-          f"substeps = {args.substeps}; stable macro step <= {probe.max_step() * 1e6:.1f} us; h = {args.h * 1e6:g} us")
-    base = min(integrator_loop(Hammer(**kw), args.steps, args.h) for _ in range(args.repeat))
-    comp = min(bare_loop(Hammer(**kw), args.steps, args.h) for _ in range(args.repeat))
-    model = min(model_loop(Hammer(**kw), args.steps, args.h) for _ in range(args.repeat))
-    runs = [full_run(kw, args.steps, args.h) for _ in range(args.repeat)]
+          f"substeps = {args.substeps}; stable macro step <= {probe.max_step() * 1e6:.1f} us; h = {args.h * 1e6:g} us; "
+          f"kernels {'compiled (numba)' if kernels.NUMBA else 'NOT compiled (numba missing)'}")
+    N, R = args.steps, args.repeat
+    t = {k: math.inf for k in ("floor", "model", "numpy", "comp")}
+    for _ in range(R):  # round robin: the machine's load hits every variant alike
+        t["floor"] = min(t["floor"], floor_loop(Hammer(**kw), N, args.h))
+        t["model"] = min(t["model"], model_loop(Hammer(**kw), N, args.h))
+        t["numpy"] = min(t["numpy"], model_loop(Hammer(**kw), N, args.h, kernel=False))
+        t["comp"] = min(t["comp"], component_loop(Hammer(**kw), N, args.h))
+    runs = [full_run(kw, N, args.h) for _ in range(R)]
     run = min(r[0] for r in runs)
     loop = min(r[1] for r in runs)
-    print(f"integrator step alone (baseline):           {base * 1e6:8.2f} us per step   ratio 1.00")
-    print(f"model (evaluate + step):                    {model * 1e6:8.2f} us per step   ratio {model / base:5.2f}")
-    print(f"component (evaluate + do_step):             {comp * 1e6:8.2f} us per step   ratio {comp / base:5.2f}"
-          f"  (wrapper {comp / model:.2f} x model)")
+    base = t["floor"] if math.isfinite(t["floor"]) else t["model"]
+    us = {k: v * 1e6 for k, v in t.items()}
+    print(f"compiled floor (whole step, one loop):      {us['floor']:8.2f} us per step   ratio 1.00")
+    print(f"model (evaluate + step):                    {us['model']:8.2f} us per step   ratio {t['model'] / base:5.2f}"
+          f"  (target <= 3: {'met' if t['model'] <= 3 * base else 'NOT met'})")
+    print(f"numpy model (no kernel):                    {us['numpy']:8.2f} us per step   ratio {t['numpy'] / base:5.2f}")
+    print(f"component (evaluate + do_step):             {us['comp']:8.2f} us per step   ratio {t['comp'] / base:5.2f}"
+          f"  (wrapper +{(t['comp'] / t['model'] - 1) * 100:.0f} % over the model; target <= 20 %)")
     print(f"whole run (hammer + dashpot pile + master): {run * 1e6:8.2f} us per step   ratio {run / base:5.2f}"
-          f"  (step loop {loop * 1e6:.2f} us; run / component {run / comp:.2f})")
-    print(f"share of the run inside the hammer: {comp / run:.0%}; master + pile + recording: {1 - comp / run:.0%}")
+          f"  (step loop {loop * 1e6:.2f} us; run / component {run / t['comp']:.2f})")
 
 
 if __name__ == "__main__":

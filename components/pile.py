@@ -240,37 +240,39 @@ class Pile(Component):
         self._publish()
 
     def _publish(self) -> None:
-        # The model rebinds (never mutates) its state arrays each step, so views are safe
-        # here; getters copy arrays anyway.
+        # The derived array outputs live in buffers the model fills in place each step (the
+        # ports are views of them, bound once); the model rebinds (never mutates) its state
+        # arrays, so the field outputs are views of the state.  Getters copy arrays.
         m = self.model
-        w, u = m.w, m.u
+        bufs = getattr(self, "_out_buffers", None)
+        if bufs is None or bufs[0] is not m:
+            ns = len(m.sleeve_index)
+            bufs = self._out_buffers = (m, np.zeros((ns, 2)), np.zeros((ns, 2)), np.zeros(3), np.zeros(m.n_nodes - 1))
+            self.u_sleeve_x, self.u_sleeve_y = bufs[1][:, 0], bufs[1][:, 1]
+            self.du_sleeve_x, self.du_sleeve_y = bufs[2][:, 0], bufs[2][:, 1]
+            self.N_gauge = bufs[3]
+            self.e_strain_axial = bufs[4]
+        self.v_head, self.N_head = m.outputs(self._gauges, bufs[1], bufs[2], bufs[3], bufs[4])
+        ax, lat = m.axial, m.lateral
+        w, u = ax.w, lat.w
         self.w_head = float(w[0])
-        self.v_head = m.head_velocity()
         self.u_head_x = float(u[0, 0])
         self.u_head_y = float(u[0, 1])
-        us = m.sleeve_displacement()
-        dus = m.sleeve_velocity()
-        self.u_sleeve_x = us[:, 0]
-        self.u_sleeve_y = us[:, 1]
-        self.du_sleeve_x = dus[:, 0]
-        self.du_sleeve_y = dus[:, 1]
-        self.N_head = m.head_normal_force()
-        self.N_gauge = m.normal_force(self._gauges)
-        self.E_kin_axial = m.E_kin_ax
-        self.E_strain_axial = m.E_strain_ax
-        self.W_damp_axial = m.W_damp_ax
-        self.W_ext_axial = m.W_ext_ax
-        self.W_F_head = m.W_F_head
-        self.E_kin_lateral = m.E_kin_lat
-        self.E_strain_lateral = m.E_strain_lat
-        self.W_damp_lateral = m.W_damp_lat
-        self.W_ext_lateral = m.W_ext_lat
-        self.W_Q_head = m.W_Q_head
-        self.W_sleeve = m.W_sleeve
         self.w_field = w
-        self.e_strain_axial = m.strain_energy_density()
         self.u_field_x = u[:, 0]
         self.u_field_y = u[:, 1]
+        if m.energies:
+            self.E_kin_axial = ax.E_kin
+            self.E_strain_axial = ax.E_strain
+            self.W_damp_axial = ax.W_damp
+            self.W_ext_axial = ax.W_ext
+            self.W_F_head = m.W_F_head
+            self.E_kin_lateral = lat.E_kin
+            self.E_strain_lateral = lat.E_strain
+            self.W_damp_lateral = lat.W_damp
+            self.W_ext_lateral = lat.W_ext
+            self.W_Q_head = m.W_Q_head
+            self.W_sleeve = m.W_sleeve
 
     def get_state(self) -> Any:
         return self.model.state()

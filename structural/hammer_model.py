@@ -41,6 +41,7 @@ import attrs
 import numpy as np
 import scipy.sparse as sp
 
+from . import kernels
 from .checks import SpecError
 from .integrators import CentralDifference, stable_step
 from .rods import Rod, RodSection, mesh_rod
@@ -216,6 +217,12 @@ class HammerModel:
         self.h_stable = stable_step(self.M, K_closed)  # per internal step
 
         self.integrator = CentralDifference(self.M, self.K, None, energies=False)
+        # compiled path: [ram made, ram released, blow over, second impact allowed, started],
+        # the scalar parameters and the monitoring buffers
+        self._flags = np.zeros(5, np.int64)
+        self._flags[3] = s.second_impact
+        self._hp = np.array([nR, self.iR, self.iS, self.iA, s.k_A, s.k_H, self.m_ram], float)
+        self._buffers = tuple(np.empty(n) for _ in range(4))
         self._sin_a = math.sin(s.alpha)
         self._cos_az = math.cos(s.azimuth)
         self._sin_az = math.sin(s.azimuth)
@@ -244,10 +251,12 @@ class HammerModel:
         self.ram_made = False
         self.ram_released = False
         self.blow_over = False
+        self._flags[4] = 0  # no step taken
         self.W = 0.0
         self.F_prev: float | None = None
         self.wh_prev = 0.0
-        self.E_pot0 = float(self.f_g @ self.w_init)
+        # summed in the order of the monitoring, so that E_pot(t0) is exactly zero
+        self.E_pot0 = kernels.dot(self.f_g, self.w_init) if self.integrator.kernel else float(self.f_g @ self.w_init)
         self._cache: tuple[Any, ...] | None = None
         self.evaluate(w_head)
         self.E_strain0 = self.E_strain
@@ -267,6 +276,7 @@ class HammerModel:
         self.integrator.set_state(st["integrator"])
         for k in ("ram_made", "ram_released", "blow_over", "W", "F_prev", "wh_prev"):
             setattr(self, k, st[k])
+        self._flags[4] = self.integrator.steps > 0
         self._cache = None
 
     # ------------------------------------------------------------------ forces
@@ -317,15 +327,37 @@ class HammerModel:
         if self.ram_made and d_af <= 0.0:
             self.blow_over = True  # end of the first blow: shear uncoupled from F_head
 
+    def _velocity_base(self) -> tuple[np.ndarray, float]:
+        """``(v_base, kick)`` with the velocity at t_n ``v_base + kick a_n`` (:meth:`CentralDifference.velocity`)."""
+        integ = self.integrator
+        if integ.steps == 0:
+            return (np.zeros(self.n) if integ.v0 is None else integ.v0), 0.0
+        return integ.v_half, 0.5 * integ.h_last
+
     # ------------------------------------------------------------------ monitoring
     def evaluate(self, w_head: float) -> None:
         """Outputs at the current communication point for follower top ``w_head``."""
         s = self.spec
-        contacts = self._contacts(w_head)
-        p_ra, p_sh, f, _, _ = contacts
         integ = self.integrator
-        loads = self._loads(p_ra, p_sh, f)
-        a = integ.acceleration(loads)
+        w = integ.w
+        nR = self.nR
+        if integ.kernel:
+            # the same quantities as the numpy branch, in one compiled call
+            loads, a, v, Mv = self._buffers  # read by step() only (through the cache)
+            v_base, kick = self._velocity_base()
+            p_ra, p_sh, f, d_ra, d_af, e_ram, e_kin, p_ram, wkw, fgw = kernels.hammer_evaluate(
+                integ.kernel_constants(0.0), w, integ.Kw, v_base, kick, w_head, self.ram_released, self.f_g,
+                self.m_row, self._hp, loads, a, v, Mv)
+            contacts = (p_ra, p_sh, f, d_ra, d_af)
+        else:
+            contacts = self._contacts(w_head)
+            p_ra, p_sh, f, _, _ = contacts
+            loads = self._loads(p_ra, p_sh, f)
+            a = integ.acceleration(loads)
+            v = integ.velocity(a=a)  # v_{n-1/2} + h/2 a_n
+            Mv = self.M @ v
+            e_ram, e_kin = 0.5 * float(v[:nR] @ Mv[:nR]), 0.5 * float(v @ Mv)
+            p_ram, wkw, fgw = float(self.m_row @ v[:nR]), float(w @ integ.Kw), float(self.f_g @ w)
         # step() reuses these while state and w_head are unchanged (same arithmetic)
         self._cache = (integ.steps, w_head, contacts, loads, a)
         self.F_head = f
@@ -334,15 +366,11 @@ class HammerModel:
         self.Q_x = q * self._cos_az
         self.Q_y = q * self._sin_az
         self.contact_af = f > 0.0
-        v = integ.velocity(a=a)  # v_{n-1/2} + h/2 a_n
-        Mv = self.M @ v
-        nR = self.nR
-        w = integ.w
-        self.E_ram_kin = 0.5 * float(v[:nR] @ Mv[:nR])
-        self.E_kin = 0.5 * float(v @ Mv)
-        self.v_ram = float(self.m_row @ v[:nR]) / self.m_ram
-        self.E_strain = 0.5 * float(w @ integ.Kw) + 0.5 * (p_ra * p_ra / s.k_A + f * f / s.k_A + p_sh * p_sh / s.k_H)
-        self.E_pot = self.E_pot0 - float(self.f_g @ w)
+        self.E_ram_kin = e_ram
+        self.E_kin = e_kin
+        self.v_ram = p_ram / self.m_ram
+        self.E_strain = 0.5 * wkw + 0.5 * (p_ra * p_ra / s.k_A + f * f / s.k_A + p_sh * p_sh / s.k_H)
+        self.E_pot = self.E_pot0 - fgw
         if self.F_prev is None:
             self.W_follower = self.W
         else:
@@ -389,6 +417,9 @@ class HammerModel:
             )
         integ = self.integrator
         c = self._cache
+        if integ.kernel and n_sub == 1:
+            self._kernel_step(dl, w_head, c is not None and c[0] == integ.steps and c[1] == w_head)
+            return
         if c is not None and c[0] == integ.steps and c[1] == w_head:
             _, _, (p_ra, p_sh, f, d_ra, d_af), loads, a = c
         else:
@@ -408,6 +439,35 @@ class HammerModel:
             self._update_flags(d_ra, d_af)
             loads = self._loads(p_ra, p_sh, f)
             integ.step(dl, loads, integ.acceleration(loads))
+
+    def _kernel_step(self, h: float, w_head: float, cached: bool) -> None:
+        """:meth:`step` with one internal step, by the compiled kernel (the same arithmetic)."""
+        integ = self.integrator
+        c = self._cache
+        loads, a = (c[3], c[4]) if cached else self._buffers[:2]
+        self._cache = None
+        first = integ.v0 is not None
+        v_base, kick = (integ.v0, 0.5 * h) if first else (integ.v_half, h)
+        flags = self._flags
+        out = np.empty((4, self.n))
+        f = kernels.hammer_step(h, w_head, cached, integ.kernel_constants(h), integ.w, integ.Kw, integ.v_half, v_base,
+                                kick, self.f_g, self.m_row, self._hp, flags, loads, a, out)
+        if self.F_prev is not None:
+            self.W += 0.5 * (self.F_prev + f) * (w_head - self.wh_prev)
+        self.F_prev = f
+        self.wh_prev = w_head
+        integ.advance(h, out, ())
+        if first:  # the half kick from v0: v_{-1/2} = v0 - h/2 a_0
+            integ.v_half_prev = integ.v0 - (0.5 * h) * a
+            integ.v0 = None
+
+    # the contact flags live in one small array the compiled step updates in place
+    ram_made = property(lambda self: bool(self._flags[0]), lambda self, v: self._flags.__setitem__(0, bool(v)),
+                        doc="the ram has struck the anvil")
+    ram_released = property(lambda self: bool(self._flags[1]), lambda self, v: self._flags.__setitem__(1, bool(v)),
+                            doc="the ram has left the anvil (caught unless second_impact)")
+    blow_over = property(lambda self: bool(self._flags[2]), lambda self, v: self._flags.__setitem__(2, bool(v)),
+                         doc="the first blow is over: the lateral shear is uncoupled from F_head")
 
     # ------------------------------------------------------------------ lateral
     def lateral(self) -> HammerLateral:

@@ -190,8 +190,9 @@ class CentralDifference:
         return kernels.pack(Kb, *kernels.cholesky_band(A), c, Mb)
 
     def kernel_constants(self, h: float) -> np.ndarray:
-        """The packed constants (:func:`structural.kernels.pack`) of the band kernel for step ``h``."""
-        return self._band_cache.get(h)
+        """The packed constants (:func:`structural.kernels.pack`) of the band kernel for step
+        ``h`` (undamped: one set for every ``h``)."""
+        return self._band_cache.get(0.0 if self._undamped else h)
 
     def solver(self, h: float) -> Any:
         """The (cached) solver of ``M + h/2 C`` for step ``h`` (undamped: of ``M``, built once)."""
@@ -243,9 +244,13 @@ class CentralDifference:
         ``a``: for an undamped system, ``M^-1 (f - K w_n)`` if the caller already has it
         (:meth:`acceleration`), saving the solve; the result is the same to the bit.
         """
-        if self._band is not None and a is None and self.v0 is None:
-            self._kernel_step(h, f)
-            return
+        if self._band is not None:
+            if a is None and self.v0 is None:
+                self._kernel_step(h, f)
+                return
+            if a is not None and self._undamped and len(self.shape) == 1:
+                self._kernel_kick(h, f, a)
+                return
         if a is None or self._per_step:
             S = self.solver(h)
             v_ref = self.v_half if self.v0 is None else self.v0
@@ -280,6 +285,29 @@ class CentralDifference:
         e = kernels.cd_step_any(h, np.ascontiguousarray(f, float), self.w, self.w_prev, self.v_half,
                                 self._band_cache.get(h), self.energies, out, self._tmp)
         self.advance(h, out, e)
+
+    def _kernel_kick(self, h: float, f: np.ndarray, a: np.ndarray) -> None:
+        """:meth:`step` of an undamped system with the acceleration given, by the band kernel."""
+        out = np.empty((4,) + self.shape)
+        if self.v0 is None:
+            v_old = self.v_half
+            kernels.cd_kick(h, h, a, self.w, v_old, self.kernel_constants(h), out)
+        else:  # first step from a given velocity: half a kick
+            kernels.cd_kick(0.5 * h, h, a, self.w, self.v0, self.kernel_constants(h), out)
+            v_old = self.v0 - (0.5 * h) * a
+            self.v0 = None
+        w_new, v_new, Kw_new, _ = out
+        if self.energies:
+            vbar = 0.5 * (v_new + v_old)
+            dw = 0.5 * (w_new - self.w_prev)
+            self.dw = dw
+            self.W_ext += float(np.vdot(f, dw))
+            self.E_kin = 0.5 * float(np.vdot(v_new, self.M @ v_new))
+            self.E_strain = 0.5 * float(np.vdot(self.w, Kw_new))
+        self.w_prev, self.w, self.Kw = self.w, w_new, Kw_new
+        self.v_half_prev, self.v_half = v_old, v_new
+        self.h_last = h
+        self.steps += 1
 
     def advance(self, h: float, out: np.ndarray, energies: tuple[float, ...]) -> None:
         """Take the step a band kernel computed: ``out`` = (w_new, v_new, Kw_new, dw) and
@@ -321,7 +349,11 @@ class CentralDifference:
 
     def acceleration(self, f: np.ndarray) -> np.ndarray:
         """``M^-1 (f - K w_n - C v_n)`` at the current state, ``v_n`` from :meth:`velocity`
-        (a step-dependent mass: that of the last step)."""
+        (a step-dependent mass: that of the last step; with the band kernel: its factor)."""
+        if self._band is not None and self._undamped:
+            a = np.empty(self.shape)
+            kernels.band_solve(self.kernel_constants(0.0), np.ascontiguousarray(f - self.Kw).ravel(), a.ravel())
+            return a
         if self._per_step and self._mass_of_step is not None:
             S = _Diagonal(self.solver(self.h_last or 0.0).mass, None)
         else:

@@ -22,7 +22,7 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 
-__all__ = ["NUMBA", "P", "band", "half_bandwidth", "cholesky_band", "band_matvec", "pack", "cd_step", "cd_step_any", "pile_step", "compiled"]
+__all__ = ["NUMBA", "P", "band", "half_bandwidth", "cholesky_band", "band_matvec", "pack", "cd_step", "cd_step_any", "pile_step", "pile_outputs", "band_solve", "cd_kick", "hammer_monitor", "hammer_contacts", "hammer_evaluate", "hammer_step", "dot", "compiled"]
 
 try:  # pragma: no cover - depends on the environment
     if os.environ.get("PILECOSIM_NO_NUMBA"):
@@ -121,7 +121,7 @@ def cd_step(h, f, w, w_prev, v, C, energies, w_new, v_new, Kw_new, dw, tmp):
     n = C.shape[1]
     m = w.shape[0] // n
     Kb = C[0:5]
-    l1, l2, dinv, c = C[6], C[7], C[8], C[9]
+    c = C[9]
     Mb = C[10:15]
     r = v_new  # the right-hand side, solved in place
     band_matvec(Kb, w, r)
@@ -129,23 +129,7 @@ def cd_step(h, f, w, w_prev, v, C, energies, w_new, v_new, Kw_new, dw, tmp):
         for i in range(n):
             k = i * m + j
             r[k] = f[k] - r[k] - c[i] * v[k]
-        # L y = r, then L^T a = y
-        for i in range(n):
-            k = i * m + j
-            s = r[k]
-            if i >= 1:
-                s -= l1[i - 1] * r[k - m]
-            if i >= 2:
-                s -= l2[i - 2] * r[k - 2 * m]
-            r[k] = s * dinv[i]
-        for i in range(n - 1, -1, -1):
-            k = i * m + j
-            s = r[k]
-            if i + 1 < n:
-                s -= l1[i] * r[k + m]
-            if i + 2 < n:
-                s -= l2[i] * r[k + 2 * m]
-            r[k] = s * dinv[i]
+    band_solve(C, r, r)
     for k in range(n * m):
         vn = v[k] + h * r[k]
         v_new[k] = vn
@@ -210,6 +194,165 @@ def pile_step(h, F_head, Q_x, Q_y, q_x, q_y, s0, energies, C_ax, C_lat, f_ax, f_
         for i in range(ns):
             dW_s += q_x[i] * du[s0 + i, 0] + q_y[i] * du[s0 + i, 1]
     return ea[0], ea[1], ea[2], ea[3], el[0], el[1], el[2], el[3], dW_F, dW_Q, dW_s
+
+
+@_jit
+def pile_outputs(w, v, vp, u, vu, vup, s0, EA_e, dz, i_head, gauges, u_s, du_s, N_g, e_ax):
+    """The pile's derived outputs in one call: sleeve displacements ``u_s`` and velocities
+    ``du_s`` (ns, 2) of nodes ``s0 ..``, gauge forces ``N_g``, axial strain energy per metre
+    ``e_ax``; returns (head velocity, head normal force).  Velocities are the state-only
+    estimate ``(3 v_{n-1/2} - v_{n-3/2}) / 2``; forces ``-EA (w_{e+1} - w_e) / dz``."""
+    ns = u_s.shape[0]
+    for i in range(ns):
+        for j in range(2):
+            u_s[i, j] = u[s0 + i, j]
+            du_s[i, j] = 1.5 * vu[s0 + i, j] - 0.5 * vup[s0 + i, j]
+    for k in range(gauges.shape[0]):
+        e = gauges[k]
+        N_g[k] = -EA_e[e] * (w[e + 1] - w[e]) / dz
+    for e in range(e_ax.shape[0]):
+        eps = (w[e + 1] - w[e]) / dz
+        e_ax[e] = 0.5 * EA_e[e] * eps * eps
+    return 1.5 * v[0] - 0.5 * vp[0], -EA_e[i_head] * (w[i_head + 1] - w[i_head]) / dz
+
+
+@_jit
+def band_solve(C, r, out):
+    """``out = (M + h/2 C)^-1 r`` by the factor packed in ``C`` (flat (n m,) views)."""
+    n = C.shape[1]
+    m = r.shape[0] // n
+    l1, l2, dinv = C[6], C[7], C[8]
+    for j in range(m):
+        for i in range(n):
+            k = i * m + j
+            s = r[k]
+            if i >= 1:
+                s -= l1[i - 1] * out[k - m]
+            if i >= 2:
+                s -= l2[i - 2] * out[k - 2 * m]
+            out[k] = s * dinv[i]
+        for i in range(n - 1, -1, -1):
+            k = i * m + j
+            s = out[k]
+            if i + 1 < n:
+                s -= l1[i] * out[k + m]
+            if i + 2 < n:
+                s -= l2[i] * out[k + 2 * m]
+            out[k] = s * dinv[i]
+
+
+@_jit
+def cd_kick(kick, h, a, w, v_base, C, out):
+    """The step of an undamped system with the acceleration ``a`` known: ``v_new = v_base +
+    kick a``, ``w_new = w + h v_new``, ``Kw_new = K w_new`` into ``out`` rows 0-2 (1-D states)."""
+    n = w.shape[0]
+    v_new, w_new = out[1], out[0]
+    for k in range(n):
+        vn = v_base[k] + kick * a[k]
+        v_new[k] = vn
+        w_new[k] = w[k] + h * vn
+    band_matvec(C[0:5], w_new, out[2])
+
+
+@_jit
+def hammer_monitor(C, loads, Kw, w, v_base, kick, n_ram, m_row, f_g, a, v, Mv):
+    """The hammer's monitoring at t_n in one call (1-D states): ``a = M^-1 (loads - K w)``,
+    ``v = v_base + kick a``, ``Mv = M v``; returns (ram kinetic energy, kinetic energy, ram
+    momentum, ``w . K w``, ``f_g . w``)."""
+    n = w.shape[0]
+    for k in range(n):
+        Mv[k] = loads[k] - Kw[k]
+    band_solve(C, Mv, a)
+    for k in range(n):
+        v[k] = v_base[k] + kick * a[k]
+    band_matvec(C[10:15], v, Mv)
+    e_ram = 0.0
+    p_ram = 0.0
+    for k in range(n_ram):
+        e_ram += v[k] * Mv[k]
+        p_ram += m_row[k] * v[k]
+    e_kin = e_ram
+    wkw = 0.0
+    fgw = 0.0
+    for k in range(n):
+        if k >= n_ram:
+            e_kin += v[k] * Mv[k]
+        wkw += w[k] * Kw[k]
+        fgw += f_g[k] * w[k]
+    return 0.5 * e_ram, 0.5 * e_kin, p_ram, wkw, fgw
+
+
+@_jit
+def hammer_contacts(w, w_f, released, iR, iS, iA, kA, kH):
+    """The hammer's non-tension springs at ``w`` with the follower top at ``w_f``:
+    (P_RA, P_H, F, d_RA, d_AF), compression positive (:meth:`HammerModel._contacts`)."""
+    w_a = w[iA]
+    d_ra = w[iR] - w_a
+    p_ra = kA * d_ra if (d_ra > 0.0 and not released) else 0.0
+    d_sh = w[iS] - w_a
+    p_sh = kH * d_sh if d_sh > 0.0 else 0.0
+    d_af = w_a - w_f
+    f = kA * d_af if d_af > 0.0 else 0.0
+    return p_ra, p_sh, f, d_ra, d_af
+
+
+@_jit
+def hammer_loads(f_g, p_ra, p_sh, f, iR, iS, iA, loads):
+    for k in range(f_g.shape[0]):
+        loads[k] = f_g[k]
+    loads[iR] -= p_ra
+    loads[iS] -= p_sh
+    loads[iA] += p_ra + p_sh - f
+
+
+@_jit
+def hammer_evaluate(C, w, Kw, v_base, kick, w_f, released, f_g, m_row, hp, loads, a, v, Mv):
+    """Contacts, loads and :func:`hammer_monitor` at t_n in one call; ``hp`` = (n_ram, i_R,
+    i_S, i_A, k_A, k_H, m_ram).  Returns the contacts' five values and the monitor's five."""
+    nR, iR, iS, iA = int(hp[0]), int(hp[1]), int(hp[2]), int(hp[3])
+    p_ra, p_sh, f, d_ra, d_af = hammer_contacts(w, w_f, released, iR, iS, iA, hp[4], hp[5])
+    hammer_loads(f_g, p_ra, p_sh, f, iR, iS, iA, loads)
+    e_ram, e_kin, p_ram, wkw, fgw = hammer_monitor(C, loads, Kw, w, v_base, kick, nR, m_row, f_g, a, v, Mv)
+    return p_ra, p_sh, f, d_ra, d_af, e_ram, e_kin, p_ram, wkw, fgw
+
+
+@_jit
+def hammer_step(h, w_f, cached, C, w, Kw, v_half, v_base, kick, f_g, m_row, hp, flags, loads, a, out):
+    """One leapfrog step of the hammer (:meth:`HammerModel.step`, one internal step): the
+    contacts, loads and ``a`` at t_n unless ``cached`` (then ``loads``, ``a`` hold them), the
+    contact flags ``flags`` = [ram made, ram released, blow over, second impact allowed,
+    steps taken > 0] updated in place, the kick ``v_new = v_base + kick a`` into ``out``
+    (``hp`` as in :func:`hammer_evaluate`).  Returns F_head at t_n."""
+    nR, iR, iS, iA = int(hp[0]), int(hp[1]), int(hp[2]), int(hp[3])
+    p_ra, p_sh, f, d_ra, d_af = hammer_contacts(w, w_f, flags[1] != 0, iR, iS, iA, hp[4], hp[5])
+    if not cached:
+        hammer_loads(f_g, p_ra, p_sh, f, iR, iS, iA, loads)
+        r = out[3]
+        for k in range(w.shape[0]):
+            r[k] = loads[k] - Kw[k]
+        band_solve(C, r, a)
+    if d_ra > 0.0:
+        flags[0] = 1
+    elif flags[0] != 0 and flags[1] == 0 and flags[3] == 0 and flags[4] != 0:
+        p = 0.0
+        for k in range(nR):
+            p += m_row[k] * v_half[k]
+        if p <= hp[6] * v_half[iA]:
+            flags[1] = 1
+    if flags[0] != 0 and d_af <= 0.0:
+        flags[2] = 1
+    flags[4] = 1
+    cd_kick(kick, h, a, w, v_base, C, out)
+    return f
+
+
+@_jit
+def dot(x, y):
+    """``x . y`` summed in index order (the order of the kernels' own sums)."""
+    s = 0.0
+    for k in range(x.shape[0]):
+        s += x[k] * y[k]
+    return s
 
 
 def compiled() -> bool:

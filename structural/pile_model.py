@@ -435,6 +435,24 @@ class PileModel:
         e = self.i_pile_head + np.floor(d / self.dz + 1e-9).astype(int)
         return np.minimum(e, self.n_nodes - 2)
 
+    def outputs(self, gauges: np.ndarray, u_s: np.ndarray, du_s: np.ndarray, N_g: np.ndarray,
+                e_ax: np.ndarray) -> tuple[float, float]:
+        """Fill the derived outputs in place (sleeve displacement and velocity (ns, 2), the
+        forces at the ``gauges`` elements, the strain energy per metre) and return the head
+        velocity and normal force: the values of :meth:`sleeve_displacement`,
+        :meth:`sleeve_velocity`, :meth:`normal_force`, :meth:`strain_energy_density`,
+        :meth:`head_velocity` and :meth:`head_normal_force` in one (compiled) call."""
+        a, lat = self.axial, self.lateral
+        if kernels.NUMBA:
+            return kernels.pile_outputs(a.w, a.v_half, a.v_half_prev, lat.w, lat.v_half, lat.v_half_prev,
+                                        self.sleeve_nodes.start, self.EA_e, self.dz,
+                                        min(self.i_pile_head, self.n_nodes - 2), gauges, u_s, du_s, N_g, e_ax)
+        u_s[...] = self.sleeve_displacement()
+        du_s[...] = self.sleeve_velocity()
+        N_g[...] = self.normal_force(gauges)
+        e_ax[...] = self.strain_energy_density()
+        return self.head_velocity(), self.head_normal_force()
+
     def state(self) -> dict[str, Any]:
         return {"axial": self.axial.get_state(), "lateral": self.lateral.get_state(),
                 "works": (self.W_F_head, self.W_Q_head, self.W_sleeve)}
