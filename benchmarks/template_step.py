@@ -4,7 +4,8 @@ Both components are built and stepped in the same run, so the ratio is meaningfu
 machine.  Figures in microseconds per step:
 
 * ``model``: ``TemplateModel.step`` (with the sleeve outputs read, as the component does) and
-  ``PileModel.step``;
+  ``PileModel.step`` (compiled band kernel when numba is installed, see benchmarks/pile_step.py);
+  the template steps on the one central-difference integrator's diagonal (elementwise) path;
 * ``component``: ``Template.do_step`` + ``evaluate`` (accelerations) and ``Pile.do_step``;
 * for the template also the full model (``reduction="none"``) and a finer mesh
   (``refinement=4``) with the default Craig-Bampton cut-off, to show what the reduction buys.
@@ -65,7 +66,10 @@ def main(n: int = 20000) -> None:
 
         rows.append((label, m.n_modes, t.max_step(), _per_step(model_step, n), _per_step(comp_step, n)))
 
-    print(f"pile: {pm.n_nodes} nodes, max_step {p.max_step():.3e} s")
+    from structural import kernels
+
+    print(f"pile: {pm.n_nodes} nodes, max_step {p.max_step():.3e} s, kernels "
+          f"{'compiled (numba)' if kernels.NUMBA else 'not compiled (numpy path)'}")
     print(f"  model step      {t_pile_model:7.1f} us")
     print(f"  component step  {t_pile_comp:7.1f} us")
     for label, modes, hmax, tm, tc in rows:

@@ -157,11 +157,12 @@ class HammerModel:
     Call order: ``HammerModel(spec)`` -> ``initialise(w_head)`` -> repeat
     { ``evaluate(w_head)`` (optional: the outputs at t_n), ``step(h, w_head, v_head)`` }.
     ``force(w_head)`` is F_head at the current state.  ``step`` is a pure function of
-    (state, w_head, v_head, h).  Invalid specs and steps raise
+    (state, w_head, v_head, h).  ``kernel``: compiled kernels (:mod:`structural.kernels`;
+    default: when numba is installed) or the numpy path (the same to round-off).  Invalid specs and steps raise
     :class:`~structural.checks.SpecError` naming ``spec.label``.
     """
 
-    def __init__(self, spec: HammerSpec):
+    def __init__(self, spec: HammerSpec, kernel: bool | None = None):
         self.spec = s = spec
         for i, (D, t) in enumerate(zip(s.D_H, s.t_H), start=1):
             if not t < D / 2.0:
@@ -216,13 +217,15 @@ class HammerModel:
         K_closed[self.iA, self.iA] += s.k_A
         self.h_stable = stable_step(self.M, K_closed)  # per internal step
 
-        self.integrator = CentralDifference(self.M, self.K, None, energies=False)
+        self.integrator = CentralDifference(self.M, self.K, None, energies=False, kernel=kernel)
         # compiled path: [ram made, ram released, blow over, second impact allowed, started],
         # the scalar parameters and the monitoring buffers
         self._flags = np.zeros(5, np.int64)
         self._flags[3] = s.second_impact
         self._hp = np.array([nR, self.iR, self.iS, self.iA, s.k_A, s.k_H, self.m_ram], float)
         self._buffers = tuple(np.empty(n) for _ in range(4))
+        # undamped: one set of kernel constants (K band, factor of M) for every step size
+        self._C = self.integrator.kernel_constants(0.0) if self.integrator.kernel else None
         self._sin_a = math.sin(s.alpha)
         self._cos_az = math.cos(s.azimuth)
         self._sin_az = math.sin(s.azimuth)
@@ -346,7 +349,7 @@ class HammerModel:
             loads, a, v, Mv = self._buffers  # read by step() only (through the cache)
             v_base, kick = self._velocity_base()
             p_ra, p_sh, f, d_ra, d_af, e_ram, e_kin, p_ram, wkw, fgw = kernels.hammer_evaluate(
-                integ.kernel_constants(0.0), w, integ.Kw, v_base, kick, w_head, self.ram_released, self.f_g,
+                self._C, w, integ.Kw, v_base, kick, w_head, self.ram_released, self.f_g,
                 self.m_row, self._hp, loads, a, v, Mv)
             contacts = (p_ra, p_sh, f, d_ra, d_af)
         else:
@@ -450,7 +453,7 @@ class HammerModel:
         v_base, kick = (integ.v0, 0.5 * h) if first else (integ.v_half, h)
         flags = self._flags
         out = np.empty((4, self.n))
-        f = kernels.hammer_step(h, w_head, cached, integ.kernel_constants(h), integ.w, integ.Kw, integ.v_half, v_base,
+        f = kernels.hammer_step(h, w_head, cached, self._C, integ.w, integ.Kw, integ.v_half, v_base,
                                 kick, self.f_g, self.m_row, self._hp, flags, loads, a, out)
         if self.F_prev is not None:
             self.W += 0.5 * (self.F_prev + f) * (w_head - self.wh_prev)

@@ -107,3 +107,28 @@ def test_the_kernels_run_compiled_when_numba_is_installed():
         pytest.skip("numba disabled by PILECOSIM_NO_NUMBA")
     assert kernels.NUMBA and hasattr(kernels.cd_step, "signatures")
     assert PileModel(PileSpec()).kernel
+
+
+@pytest.mark.parametrize("substeps", [1, 2])
+def test_hammer_kernel_path_equals_the_numpy_path_through_a_blow(substeps):
+    from components.hammer import Hammer
+    from structural.hammer_model import HammerModel
+
+    spec = Hammer(dz=0.5, substeps=substeps).spec()
+    fast, ref = HammerModel(spec, kernel=True), HammerModel(spec, kernel=False)
+    assert fast.integrator.kernel and not ref.integrator.kernel
+    h = 2e-6 * substeps
+    names = ("F_head", "E_kin", "E_ram_kin", "E_strain", "E_pot", "v_ram", "W_follower")
+    hist = {k: [] for k in ("fast", "ref")}
+    for key, m in (("fast", fast), ("ref", ref)):
+        m.initialise(0.0)
+        for i in range(1500 // substeps):
+            w = 0.3 * i * h * (1.0 - math.exp(-i * h / 2e-4))  # a follower top set going
+            m.evaluate(w)
+            hist[key].append([getattr(m, n) for n in names] + [m.w_anvil, m.d_ram_anvil])
+            m.step(h, w, 0.3)
+    a, b = np.array(hist["fast"]), np.array(hist["ref"])
+    scale = np.max(np.abs(b), axis=0)
+    assert np.all(np.max(np.abs(a - b), axis=0) <= 1e-12 * scale)
+    assert fast.ram_released == ref.ram_released and fast.blow_over == ref.blow_over and ref.blow_over
+    assert np.max(np.abs(fast.w - ref.w)) <= 1e-12 * np.max(np.abs(ref.w))
