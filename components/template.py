@@ -159,11 +159,12 @@ class Template(Component):
 
     def evaluate(self) -> None:
         self._gather()
-        a = self.model.sleeve_acceleration(self._loads)[0]
+        acc, readings = self.model.accelerations(self._loads)
+        a = acc[0]
         self.a_sleeve = a[:3]
         self.alpha_sleeve = a[3:]
         if self.model.spec.accelerometers:
-            self.a_accel = self.model.accelerometers(self._loads)
+            self.a_accel = readings
 
     def do_step(self, t: float, h: float) -> None:
         self._gather()

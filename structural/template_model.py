@@ -627,6 +627,11 @@ class TemplateModel:
         """(n_sleeves, 6) accelerations at t_n under the loads at t_n (as the next step uses them)."""
         return (self._Gb @ self.modal_acceleration(loads)).reshape(-1, 6)
 
+    def accelerations(self, loads: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`sleeve_acceleration` and :meth:`accelerometers` from one modal acceleration."""
+        qa = self.modal_acceleration(loads)
+        return (self._Gb @ qa).reshape(-1, 6), self._C_acc @ qa
+
     def accelerometers(self, loads: np.ndarray) -> np.ndarray:
         """Readings (m/s2) of the file's accelerometers at t_n."""
         return self._C_acc @ self.modal_acceleration(loads)
