@@ -156,6 +156,11 @@ class CentralDifference:
                 self._band = (kernels.band(K), c_k if c_k.shape[0] else np.zeros(n), kernels.band(M))
                 self._band_cache: StepCache[Any] = StepCache(self._band_factor, rtol=rtol)
         self.kernel = self._band is not None
+        # diagonal systems (modal coordinates) step in one elementwise compiled call
+        self._diag_kernel = bool(kernel) and self.diagonal and len(self.shape) == 1 and K.ndim == 1
+        if self._diag_kernel:
+            self._k_diag = np.ascontiguousarray(K, float)
+            self._c_diag = np.zeros(n) if self._c_vec is None else np.ascontiguousarray(self._c_vec.ravel())
         self._tmp = np.empty(self.shape)
         self.reset()
 
@@ -244,6 +249,13 @@ class CentralDifference:
         ``a``: for an undamped system, ``M^-1 (f - K w_n)`` if the caller already has it
         (:meth:`acceleration`), saving the solve; the result is the same to the bit.
         """
+        if self._diag_kernel and a is None and self.v0 is None:
+            S = self.solver(h)
+            out = np.empty((4,) + self.shape)
+            e = kernels.cd_step_diag(h, np.ascontiguousarray(f, float), self.w, self.w_prev, self.v_half, self.Kw,
+                                     self._k_diag, S.inverse, self._c_diag, S.mass, self.energies, out)
+            self.advance(h, out, e)
+            return
         if self._band is not None:
             if a is None and self.v0 is None:
                 self._kernel_step(h, f)

@@ -22,7 +22,7 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 
-__all__ = ["NUMBA", "P", "band", "half_bandwidth", "cholesky_band", "band_matvec", "pack", "cd_step", "cd_step_any", "pile_step", "pile_outputs", "band_solve", "cd_kick", "hammer_monitor", "hammer_contacts", "hammer_evaluate", "hammer_step", "dot", "compiled"]
+__all__ = ["NUMBA", "P", "band", "half_bandwidth", "cholesky_band", "band_matvec", "pack", "cd_step", "cd_step_any", "pile_step", "pile_outputs", "band_solve", "cd_kick", "hammer_monitor", "hammer_contacts", "hammer_evaluate", "hammer_step", "cd_step_diag", "dot", "compiled"]
 
 try:  # pragma: no cover - depends on the environment
     if os.environ.get("PILECOSIM_NO_NUMBA"):
@@ -344,6 +344,30 @@ def hammer_step(h, w_f, cached, C, w, Kw, v_half, v_base, kick, f_g, m_row, hp, 
     flags[4] = 1
     cd_kick(kick, h, a, w, v_base, C, out)
     return f
+
+
+@_jit
+def cd_step_diag(h, f, w, w_prev, v, Kw, k, inv, c, mass, energies, out):
+    """One central-difference step of a diagonal system (1-D states): ``a = inv (f - K w - c v)``
+    with ``inv = 1/(mass + h/2 c)``; ``out`` rows (w_new, v_new, K w_new, dw); returns the
+    energies as :func:`cd_step`."""
+    e_kin = e_strain = w_ext = w_damp = 0.0
+    for i in range(w.shape[0]):
+        vn = v[i] + h * (inv[i] * (f[i] - Kw[i] - c[i] * v[i]))
+        wn = w[i] + h * vn
+        kwn = k[i] * wn
+        out[0, i] = wn
+        out[1, i] = vn
+        out[2, i] = kwn
+        if energies:
+            d = 0.5 * (wn - w_prev[i])
+            out[3, i] = d
+            w_ext += f[i] * d
+            vb = 0.5 * (vn + v[i])
+            w_damp += c[i] * vb * vb
+            e_kin += mass[i] * vn * vn
+            e_strain += w[i] * kwn
+    return 0.5 * e_kin, 0.5 * e_strain, w_ext, h * w_damp
 
 
 @_jit

@@ -132,3 +132,26 @@ def test_hammer_kernel_path_equals_the_numpy_path_through_a_blow(substeps):
     assert np.all(np.max(np.abs(a - b), axis=0) <= 1e-12 * scale)
     assert fast.ram_released == ref.ram_released and fast.blow_over == ref.blow_over and ref.blow_over
     assert np.max(np.abs(fast.w - ref.w)) <= 1e-12 * np.max(np.abs(ref.w))
+
+
+def test_diagonal_kernel_step_equals_the_numpy_step_with_a_step_dependent_mass():
+    from structural.modal import modal_mass
+
+    omega = np.linspace(0.0, 2e4, 40)
+    c = 0.01 + 1e-6 * omega**2
+    fast = CentralDifference(lambda h: modal_mass(omega, h), omega**2, c, kernel=True)
+    ref = CentralDifference(lambda h: modal_mass(omega, h), omega**2, c, kernel=False)
+    assert fast._diag_kernel and not ref._diag_kernel
+    rng = np.random.default_rng(6)
+    q0 = rng.standard_normal(40)
+    fast.reset(q0)
+    ref.reset(q0)
+    for i in range(500):
+        f = rng.standard_normal(40)
+        fast.step(1e-4, f)
+        ref.step(1e-4, f)
+    escale = max(ref.E_kin + ref.E_strain, abs(ref.W_ext))
+    assert _close(fast.w, ref.w, float(np.max(np.abs(ref.w))))
+    assert _close(fast.v_half, ref.v_half, float(np.max(np.abs(ref.v_half))))
+    for name in ("E_kin", "E_strain", "W_ext", "W_damp"):
+        assert _close(getattr(fast, name), getattr(ref, name), escale), name
