@@ -218,10 +218,5 @@ class Hammer(Component):
             setattr(self, n, v)
 
     def _publish_state(self) -> None:
-        m = self._model
-        self.w_anvil = m.w_anvil
-        self.d_ram_anvil = m.d_ram_anvil
-        self.d_casing_anvil = m.d_casing_anvil
-        self.contact_ram_anvil = m.contact_ra
-        self.contact_casing_anvil = m.contact_sh
-        self.first_blow = not m.blow_over
+        (self.w_anvil, self.d_ram_anvil, self.d_casing_anvil, self.contact_ram_anvil, self.contact_casing_anvil,
+         self.first_blow) = self._model.state_outputs()

@@ -222,6 +222,9 @@ class HammerModel:
         # the scalar parameters and the monitoring buffers
         self._flags = np.zeros(5, np.int64)
         self._flags[3] = s.second_impact
+        self._flags_spare = self._flags.copy()
+        self._pending: tuple[Any, ...] | None = None
+        self._h_next: float | None = None  # the step size step() was last called with
         self._hp = np.array([nR, self.iR, self.iS, self.iA, s.k_A, s.k_H, self.m_ram], float)
         self._buffers = tuple(np.empty(n) for _ in range(4))
         # undamped: one set of kernel constants (K band, factor of M) for every step size
@@ -261,6 +264,7 @@ class HammerModel:
         # summed in the order of the monitoring, so that E_pot(t0) is exactly zero
         self.E_pot0 = kernels.dot(self.f_g, self.w_init) if self.integrator.kernel else float(self.f_g @ self.w_init)
         self._cache: tuple[Any, ...] | None = None
+        self._pending = None
         self.evaluate(w_head)
         self.E_strain0 = self.E_strain
         self.E_ram_kin0 = self.E_ram_kin
@@ -281,6 +285,7 @@ class HammerModel:
             setattr(self, k, st[k])
         self._flags[4] = self.integrator.steps > 0
         self._cache = None
+        self._pending = None
 
     # ------------------------------------------------------------------ forces
     def _contacts(self, w_f: float) -> tuple[float, float, float, float, float]:
@@ -348,9 +353,21 @@ class HammerModel:
             # the same quantities as the numpy branch, in one compiled call
             loads, a, v, Mv = self._buffers  # read by step() only (through the cache)
             v_base, kick = self._velocity_base()
-            p_ra, p_sh, f, d_ra, d_af, e_ram, e_kin, p_ram, wkw, fgw = kernels.hammer_evaluate(
-                self._C, w, integ.Kw, v_base, kick, w_head, self.ram_released, self.f_g,
-                self.m_row, self._hp, loads, a, v, Mv)
+            h = self._h_next
+            if h is not None and s.substeps == 1:
+                # the step that usually follows (same state, w_head and h) in the same call
+                first = integ.v0 is not None
+                vs_base, vs_kick = (integ.v0, 0.5 * h) if first else (integ.v_half, h)
+                out = np.empty((4, self.n))
+                flags_new = self._flags_spare
+                p_ra, p_sh, f, d_ra, d_af, e_ram, e_kin, p_ram, wkw, fgw = kernels.hammer_evaluate_step(
+                    self._C, w, integ.Kw, v_base, kick, w_head, self.f_g, self.m_row, self._hp, loads, a, v, Mv,
+                    h, integ.v_half, vs_base, vs_kick, self._flags, flags_new, out)
+                self._pending = (integ.steps, w_head, h, out, flags_new)
+            else:
+                p_ra, p_sh, f, d_ra, d_af, e_ram, e_kin, p_ram, wkw, fgw = kernels.hammer_evaluate(
+                    self._C, w, integ.Kw, v_base, kick, w_head, self.ram_released, self.f_g,
+                    self.m_row, self._hp, loads, a, v, Mv)
             contacts = (p_ra, p_sh, f, d_ra, d_af)
         else:
             contacts = self._contacts(w_head)
@@ -378,6 +395,15 @@ class HammerModel:
             self.W_follower = self.W
         else:
             self.W_follower = self.W + 0.5 * (self.F_prev + f) * (w_head - self.wh_prev)
+
+    def state_outputs(self) -> tuple[float, float, float, bool, bool, bool]:
+        """(w_anvil, d_ram_anvil, d_casing_anvil, contact_ra, contact_sh, first blow not over)
+        at the current state, in one call (the properties below, for the component's ports)."""
+        w = self.integrator.w
+        w_a = float(w[self.iA])
+        d_ra = float(w[self.iR]) - w_a
+        d_sh = float(w[self.iS]) - w_a
+        return w_a, d_ra, d_sh, d_ra > 0.0 and not self.ram_released, d_sh > 0.0, not self.blow_over
 
     @property
     def w_anvil(self) -> float:
@@ -421,7 +447,13 @@ class HammerModel:
         integ = self.integrator
         c = self._cache
         if integ.kernel and n_sub == 1:
-            self._kernel_step(dl, w_head, c is not None and c[0] == integ.steps and c[1] == w_head)
+            self._h_next = h
+            p = self._pending
+            self._pending = None
+            if p is not None and p[0] == integ.steps and p[1] == w_head and p[2] == h:
+                self._commit(h, w_head, c[2][2], c[4], p[3], p[4])
+            else:
+                self._kernel_step(dl, w_head, c is not None and c[0] == integ.steps and c[1] == w_head)
             return
         if c is not None and c[0] == integ.steps and c[1] == w_head:
             _, _, (p_ra, p_sh, f, d_ra, d_af), loads, a = c
@@ -448,17 +480,25 @@ class HammerModel:
         integ = self.integrator
         c = self._cache
         loads, a = (c[3], c[4]) if cached else self._buffers[:2]
-        self._cache = None
         first = integ.v0 is not None
         v_base, kick = (integ.v0, 0.5 * h) if first else (integ.v_half, h)
-        flags = self._flags
+        flags = self._flags_spare
+        flags[:] = self._flags
         out = np.empty((4, self.n))
         f = kernels.hammer_step(h, w_head, cached, self._C, integ.w, integ.Kw, integ.v_half, v_base,
                                 kick, self.f_g, self.m_row, self._hp, flags, loads, a, out)
+        self._commit(h, w_head, f, a, out, flags)
+
+    def _commit(self, h: float, w_head: float, f: float, a: np.ndarray, out: np.ndarray, flags: np.ndarray) -> None:
+        """Take a step a kernel computed: the work up to t_n, the new flags and state."""
+        integ = self.integrator
+        self._cache = None
         if self.F_prev is not None:
             self.W += 0.5 * (self.F_prev + f) * (w_head - self.wh_prev)
         self.F_prev = f
         self.wh_prev = w_head
+        self._flags, self._flags_spare = flags, self._flags
+        first = integ.v0 is not None
         integ.advance(h, out, ())
         if first:  # the half kick from v0: v_{-1/2} = v0 - h/2 a_0
             integ.v_half_prev = integ.v0 - (0.5 * h) * a

@@ -22,7 +22,7 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 
-__all__ = ["NUMBA", "P", "band", "half_bandwidth", "cholesky_band", "band_matvec", "pack", "cd_step", "cd_step_any", "pile_step", "pile_outputs", "band_solve", "cd_kick", "hammer_monitor", "hammer_contacts", "hammer_evaluate", "hammer_step", "cd_step_diag", "dot", "compiled"]
+__all__ = ["NUMBA", "P", "band", "half_bandwidth", "cholesky_band", "band_matvec", "pack", "cd_step", "cd_step_any", "pile_step", "pile_outputs", "band_solve", "cd_kick", "hammer_monitor", "hammer_contacts", "hammer_evaluate", "hammer_step", "hammer_evaluate_step", "cd_step_diag", "dot", "compiled"]
 
 try:  # pragma: no cover - depends on the environment
     if os.environ.get("PILECOSIM_NO_NUMBA"):
@@ -344,6 +344,19 @@ def hammer_step(h, w_f, cached, C, w, Kw, v_half, v_base, kick, f_g, m_row, hp, 
     flags[4] = 1
     cd_kick(kick, h, a, w, v_base, C, out)
     return f
+
+
+@_jit
+def hammer_evaluate_step(C, w, Kw, v_base, kick, w_f, f_g, m_row, hp, loads, a, v, Mv,
+                         h, v_half, v_base_s, kick_s, flags, flags_new, out):
+    """:func:`hammer_evaluate` and, on its loads and acceleration, the :func:`hammer_step` of
+    size ``h`` that usually follows (flags updated into ``flags_new``, state into ``out``):
+    one call per macro step when the master evaluates and then steps with the same inputs."""
+    for k in range(flags.shape[0]):
+        flags_new[k] = flags[k]
+    r = hammer_evaluate(C, w, Kw, v_base, kick, w_f, flags[1] != 0, f_g, m_row, hp, loads, a, v, Mv)
+    hammer_step(h, w_f, True, C, w, Kw, v_half, v_base_s, kick_s, f_g, m_row, hp, flags_new, loads, a, out)
+    return r
 
 
 @_jit
