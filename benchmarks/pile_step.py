@@ -103,20 +103,26 @@ def main() -> None:
     m = p.model
     q = np.zeros(len(m.sleeve_index))
 
-    def model_time(model: PileModel) -> float:
+    numpy_model = PileModel(m.spec, kernel=False)
+    noen = PileModel(m.spec, energies=False)
+    for model in (m, noen, numpy_model):
         model.step(h, 0.0, 0.0, 0.0, q, q)  # factorise once
-        return per_step(lambda: model.step(h, 1e5, 1e3, 0.0, q, q), n, rep)
-
-    t_floor, t_one = kernel_times(m, h, n, rep) if m.kernel else (math.nan, math.nan)
-    t_model = model_time(m)
-    t_noen = model_time(PileModel(m.spec, energies=False))
-    numpy_model = PileModel(m.spec)
-    for integ in (numpy_model.axial, numpy_model.lateral):  # the pure-numpy path
-        integ._band = None
-    numpy_model.kernel = False
-    t_numpy = model_time(numpy_model)
     p.do_step(0.0, h)
-    t_comp = per_step(lambda: p.do_step(0.0, h), n, rep)
+    variants = {
+        "model": lambda: m.step(h, 1e5, 1e3, 0.0, q, q),
+        "noen": lambda: noen.step(h, 1e5, 1e3, 0.0, q, q),
+        "numpy": lambda: numpy_model.step(h, 1e5, 1e3, 0.0, q, q),
+        "comp": lambda: p.do_step(0.0, h),
+    }
+    t = {k: math.inf for k in variants}
+    t_floor = t_one = math.inf
+    for _ in range(rep):  # round robin, so that the machine's load hits every variant alike
+        if m.kernel:
+            f1, o1 = kernel_times(m, h, n, 1)
+            t_floor, t_one = min(t_floor, f1), min(t_one, o1)
+        for k, fn in variants.items():
+            t[k] = min(t[k], per_step(fn, n, 1))
+    t_model, t_noen, t_numpy, t_comp = t["model"], t["noen"], t["numpy"], t["comp"]
 
     T = 2e-3
     with warnings.catch_warnings():
@@ -129,7 +135,7 @@ def main() -> None:
         )
         t_master = (time.perf_counter() - t0) / n * 1e6
 
-    base = t_floor if math.isfinite(t_floor) else t_model
+    base = t_floor if math.isfinite(t_floor) and m.kernel else t_model
     print(f"nodes {m.n_nodes}, sleeve nodes {len(m.sleeve_index)}, Courant limit {p.max_step():.4e} s; "
           f"kernels {'compiled (numba)' if kernels.NUMBA else 'NOT compiled (numba missing): numpy path'}")
     print(f"kernel floor (compiled loop)   {t_floor:7.2f} us   ratio 1.00 (baseline)")

@@ -80,6 +80,16 @@ def cholesky_band(A, q: int = P) -> tuple[np.ndarray, np.ndarray]:
 
 
 @_jit
+def _band_row(B, x, i, j, n, m):
+    s = 0.0
+    for d in range(5):
+        r = i + d - 2
+        if 0 <= r < n:
+            s += B[d, i] * x[r * m + j]
+    return s
+
+
+@_jit
 def band_matvec(B, x, out):
     """``out = A x`` for ``A`` in band storage ``B`` (half-bandwidth 2); ``x``, ``out`` flat
     (n m,) views of (n, m) C-ordered blocks, one product per column."""
@@ -87,18 +97,14 @@ def band_matvec(B, x, out):
     m = x.shape[0] // n
     b0, b1, b2, b3, b4 = B[0], B[1], B[2], B[3], B[4]
     for j in range(m):
-        for i in range(n):
-            if 2 <= i < n - 2:
-                k = i * m + j
-                out[k] = (b0[i] * x[k - 2 * m] + b1[i] * x[k - m] + b2[i] * x[k]
-                          + b3[i] * x[k + m] + b4[i] * x[k + 2 * m])
-            else:
-                s = 0.0
-                for d in range(5):
-                    r = i + d - 2
-                    if 0 <= r < n:
-                        s += B[d, i] * x[r * m + j]
-                out[i * m + j] = s
+        for i in range(min(2, n)):
+            out[i * m + j] = _band_row(B, x, i, j, n, m)
+        for i in range(2, n - 2):
+            k = i * m + j
+            out[k] = (b0[i] * x[k - 2 * m] + b1[i] * x[k - m] + b2[i] * x[k]
+                      + b3[i] * x[k + m] + b4[i] * x[k + 2 * m])
+        for i in range(max(2, n - 2), n):
+            out[i * m + j] = _band_row(B, x, i, j, n, m)
 
 
 def pack(Kb: np.ndarray, L: np.ndarray, dinv: np.ndarray, c: np.ndarray, Mb: np.ndarray) -> np.ndarray:
@@ -218,27 +224,29 @@ def pile_outputs(w, v, vp, u, vu, vup, s0, EA_e, dz, i_head, gauges, u_s, du_s, 
 
 @_jit
 def band_solve(C, r, out):
-    """``out = (M + h/2 C)^-1 r`` by the factor packed in ``C`` (flat (n m,) views)."""
+    """``out = (M + h/2 C)^-1 r`` by the factor packed in ``C`` (flat (n m,) views; ``out``
+    may be ``r``)."""
     n = C.shape[1]
     m = r.shape[0] // n
     l1, l2, dinv = C[6], C[7], C[8]
     for j in range(m):
-        for i in range(n):
+        # L y = r
+        out[j] = r[j] * dinv[0]
+        if n > 1:
+            out[m + j] = (r[m + j] - l1[0] * out[j]) * dinv[1]
+        for i in range(2, n):
             k = i * m + j
-            s = r[k]
-            if i >= 1:
-                s -= l1[i - 1] * out[k - m]
-            if i >= 2:
-                s -= l2[i - 2] * out[k - 2 * m]
-            out[k] = s * dinv[i]
-        for i in range(n - 1, -1, -1):
+            out[k] = (r[k] - l1[i - 1] * out[k - m] - l2[i - 2] * out[k - 2 * m]) * dinv[i]
+        # L^T a = y
+        if n > 1:
+            k = (n - 2) * m + j
+            out[k + m] = out[k + m] * dinv[n - 1]
+            out[k] = (out[k] - l1[n - 2] * out[k + m]) * dinv[n - 2]
+        else:
+            out[j] = out[j] * dinv[0]
+        for i in range(n - 3, -1, -1):
             k = i * m + j
-            s = out[k]
-            if i + 1 < n:
-                s -= l1[i] * out[k + m]
-            if i + 2 < n:
-                s -= l2[i] * out[k + 2 * m]
-            out[k] = s * dinv[i]
+            out[k] = (out[k] - l1[i] * out[k + m] - l2[i] * out[k + 2 * m]) * dinv[i]
 
 
 @_jit
