@@ -22,7 +22,7 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 
-__all__ = ["NUMBA", "P", "band", "half_bandwidth", "cholesky_band", "band_matvec", "pack", "cd_step", "cd_step_any", "pile_step", "pile_outputs", "band_solve", "cd_kick", "hammer_monitor", "hammer_contacts", "hammer_evaluate", "hammer_step", "hammer_evaluate_step", "cd_step_diag", "dot", "compiled"]
+__all__ = ["NUMBA", "P", "band", "half_bandwidth", "cholesky_band", "band_matvec", "pack", "cd_step", "cd_step_any", "pile_step", "pile_outputs", "band_solve", "cd_kick", "hammer_monitor", "hammer_contacts", "hammer_evaluate", "hammer_step", "hammer_evaluate_step", "cd_step_diag", "modal_step", "dot", "compiled"]
 
 try:  # pragma: no cover - depends on the environment
     if os.environ.get("PILECOSIM_NO_NUMBA"):
@@ -389,6 +389,28 @@ def cd_step_diag(h, f, w, w_prev, v, Kw, k, inv, c, mass, energies, out):
             e_kin += mass[i] * vn * vn
             e_strain += w[i] * kwn
     return 0.5 * e_kin, 0.5 * e_strain, w_ext, h * w_damp
+
+
+@_jit
+def modal_step(h, loads, G, f_g, w, w_prev, v, Kw, k, inv, c, mass, energies, out, f, f_s):
+    """The template's step in one call: modal sleeve force ``f_s = G^T loads``, total modal
+    force ``f = f_s + f_g``, :func:`cd_step_diag`, and the works of ``f_s`` and ``f_g``.
+    Returns the four energies of :func:`cd_step_diag` and the two works' increments."""
+    nr, m = G.shape
+    for i in range(m):
+        s = 0.0
+        for r in range(nr):
+            s += G[r, i] * loads[r]
+        f_s[i] = s
+        f[i] = s + f_g[i]
+    e = cd_step_diag(h, f, w, w_prev, v, Kw, k, inv, c, mass, energies, out)
+    dws = dwg = 0.0
+    if energies:
+        dq = out[3]
+        for i in range(m):
+            dws += f_s[i] * dq[i]
+            dwg += f_g[i] * dq[i]
+    return e[0], e[1], e[2], e[3], dws, dwg
 
 
 @_jit

@@ -37,6 +37,7 @@ import scipy.linalg as sla
 
 from .checks import SpecError
 from .frame import Element, Mesh, assemble, free_dofs, pinned, rigid_body_mass, subdivide
+from . import kernels
 from .integrators import CentralDifference
 from .modal import craig_bampton, full_modes, modal_mass, rayleigh_coefficients
 from .sections import Material, Section, plate_girder, tube
@@ -540,6 +541,8 @@ class TemplateModel:
         self.integ = CentralDifference(lambda h: modal_mass(omega, h), omega**2,
                                        self.c_modal if (alpha or beta) else None)
         self._h = 0.0
+        self._Gb = np.ascontiguousarray(self._Gb)
+        self._f_buf, self._fs_buf = np.empty(len(self.omega)), np.empty(len(self.omega))
         acc = [self.point_row(a.node, np.asarray(a.position), np.asarray(a.direction)) for a in spec.accelerometers]
         self._C_acc = np.array(acc).reshape(len(acc), self.phi.shape[1])
         self.W_sleeve = 0.0
@@ -605,8 +608,19 @@ class TemplateModel:
 
     def step(self, h: float, loads: np.ndarray) -> None:
         """Advance t_n -> t_n + h with the sleeve loads at t_n."""
-        fs = self._modal_load(loads)
         integ = self.integ
+        if integ._diag_kernel:
+            S = integ.solver(h)
+            out = np.empty((4, self.n_modes))
+            e = kernels.modal_step(h, np.ascontiguousarray(loads, float).reshape(-1), self._Gb, self.fg_modal, integ.w,
+                                   integ.w_prev, integ.v_half, integ.Kw, integ._k_diag, S.inverse, integ._c_diag, S.mass,
+                                   integ.energies, out, self._f_buf, self._fs_buf)
+            integ.advance(h, out, e[:4])
+            self.W_sleeve += e[4]
+            self.W_gravity += e[5]
+            self._h = h
+            return
+        fs = self._modal_load(loads)
         integ.step(h, fs + self.fg_modal)
         dq = integ.dw  # (q_{n+1} - q_{n-1}) / 2: a part f_k of the force did the work f_k . dq
         self.W_sleeve += float(fs @ dq)

@@ -155,3 +155,27 @@ def test_diagonal_kernel_step_equals_the_numpy_step_with_a_step_dependent_mass()
     assert _close(fast.v_half, ref.v_half, float(np.max(np.abs(ref.v_half))))
     for name in ("E_kin", "E_strain", "W_ext", "W_damp"):
         assert _close(getattr(fast, name), getattr(ref, name), escale), name
+
+
+def test_template_kernel_step_equals_the_numpy_path():
+    from components.template import Template
+
+    models = []
+    for kernel in (True, False):
+        t = Template(damping_zeta1=0.02, damping_zeta2=0.03, damping_f1=5.0, damping_f2=200.0)
+        t.setup(0.0)
+        t.model.integ._diag_kernel = kernel and t.model.integ._diag_kernel
+        t.model.initialise(np.array([[1e5, 2e4, 0.0, 0.0, 0.0, 0.0]]))
+        models.append(t.model)
+    fast, ref = models
+    assert fast.integ._diag_kernel == kernels.NUMBA and not ref.integ._diag_kernel
+    for i in range(300):
+        loads = np.array([[1e5 * math.sin(0.05 * i), 2e4, 3e3, 1e3, -2e3, 50.0]])
+        fast.step(1e-5, loads)
+        ref.step(1e-5, loads)
+    for a, b in ((fast.sleeve_displacement(), ref.sleeve_displacement()),
+                 (fast.sleeve_velocity(), ref.sleeve_velocity())):
+        assert _close(a, b, float(np.max(np.abs(b))))
+    scale = max(ref.E_kin + ref.E_strain, abs(ref.W_sleeve), abs(ref.W_gravity))
+    for name in ("E_kin", "E_strain", "W_sleeve", "W_gravity", "W_damp"):
+        assert _close(getattr(fast, name), getattr(ref, name), scale), name
