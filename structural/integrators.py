@@ -99,6 +99,10 @@ class CentralDifference:
     (w_n), ``v_half`` (v_{n+1/2}), ``v_half_prev``, ``Kw`` (K w_{n+1}), ``h_last``,
     ``steps``; with energies ``E_kin``, ``E_strain``, ``W_ext``, ``W_damp``, ``dw``.  Arrays
     are rebound, never mutated, so a caller may keep references (views) to a previous state.
+
+    ``kernel``: step by the compiled kernels of :mod:`structural.kernels` (band matrices of
+    half-bandwidth <= 2 with diagonal or no dashpots, and diagonal systems); default: when
+    numba is installed.  The numpy path gives the same steps to round-off (docs/performance.md).
     """
 
     #: largest half-bandwidth of M and K for which the compiled band kernel is used
