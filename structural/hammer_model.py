@@ -41,6 +41,7 @@ import attrs
 import numpy as np
 import scipy.sparse as sp
 
+from . import kernels
 from .checks import SpecError
 from .integrators import CentralDifference, stable_step
 from .mesh1d import check_memory
@@ -157,11 +158,12 @@ class HammerModel:
     Call order: ``HammerModel(spec)`` -> ``initialise(w_head)`` -> repeat
     { ``evaluate(w_head)`` (optional: the outputs at t_n), ``step(h, w_head, v_head)`` }.
     ``force(w_head)`` is F_head at the current state.  ``step`` is a pure function of
-    (state, w_head, v_head, h).  Invalid specs and steps raise
+    (state, w_head, v_head, h).  ``kernel``: compiled kernels (:mod:`structural.kernels`;
+    default: when numba is installed) or the numpy path (the same to round-off).  Invalid specs and steps raise
     :class:`~structural.checks.SpecError` naming ``spec.label``.
     """
 
-    def __init__(self, spec: HammerSpec):
+    def __init__(self, spec: HammerSpec, kernel: bool | None = None):
         self.spec = s = spec
         for i, (D, t) in enumerate(zip(s.D_H, s.t_H), start=1):
             if not t < D / 2.0:
@@ -219,7 +221,18 @@ class HammerModel:
         K_closed[self.iA, self.iA] += s.k_A
         self.h_stable = stable_step(self.M, K_closed)  # per internal step
 
-        self.integrator = CentralDifference(self.M, self.K, None, energies=False)
+        self.integrator = CentralDifference(self.M, self.K, None, energies=False, kernel=kernel)
+        # compiled path: [ram made, ram released, blow over, second impact allowed, started],
+        # the scalar parameters and the monitoring buffers
+        self._flags = np.zeros(5, np.int64)
+        self._flags[3] = s.second_impact
+        self._flags_spare = self._flags.copy()
+        self._pending: tuple[Any, ...] | None = None
+        self._h_next: float | None = None  # the step size step() was last called with
+        self._hp = np.array([nR, self.iR, self.iS, self.iA, s.k_A, s.k_H, self.m_ram], float)
+        self._buffers = tuple(np.empty(n) for _ in range(4))
+        # undamped: one set of kernel constants (K band, factor of M) for every step size
+        self._C = self.integrator.kernel_constants(0.0) if self.integrator.kernel else None
         self._sin_a = math.sin(s.alpha)
         self._cos_az = math.cos(s.azimuth)
         self._sin_az = math.sin(s.azimuth)
@@ -248,11 +261,14 @@ class HammerModel:
         self.ram_made = False
         self.ram_released = False
         self.blow_over = False
+        self._flags[4] = 0  # no step taken
         self.W = 0.0
         self.F_prev: float | None = None
         self.wh_prev = 0.0
-        self.E_pot0 = float(self.f_g @ self.w_init)
+        # summed in the order of the monitoring, so that E_pot(t0) is exactly zero
+        self.E_pot0 = kernels.dot(self.f_g, self.w_init) if self.integrator.kernel else float(self.f_g @ self.w_init)
         self._cache: tuple[Any, ...] | None = None
+        self._pending = None
         self.evaluate(w_head)
         self.E_strain0 = self.E_strain
         self.E_ram_kin0 = self.E_ram_kin
@@ -271,7 +287,9 @@ class HammerModel:
         self.integrator.set_state(st["integrator"])
         for k in ("ram_made", "ram_released", "blow_over", "W", "F_prev", "wh_prev"):
             setattr(self, k, st[k])
+        self._flags[4] = self.integrator.steps > 0
         self._cache = None
+        self._pending = None
 
     # ------------------------------------------------------------------ forces
     def _contacts(self, w_f: float) -> tuple[float, float, float, float, float]:
@@ -321,15 +339,49 @@ class HammerModel:
         if self.ram_made and d_af <= 0.0:
             self.blow_over = True  # end of the first blow: shear uncoupled from F_head
 
+    def _velocity_base(self) -> tuple[np.ndarray, float]:
+        """``(v_base, kick)`` with the velocity at t_n ``v_base + kick a_n`` (:meth:`CentralDifference.velocity`)."""
+        integ = self.integrator
+        if integ.steps == 0:
+            return (np.zeros(self.n) if integ.v0 is None else integ.v0), 0.0
+        return integ.v_half, 0.5 * integ.h_last
+
     # ------------------------------------------------------------------ monitoring
     def evaluate(self, w_head: float) -> None:
         """Outputs at the current communication point for follower top ``w_head``."""
         s = self.spec
-        contacts = self._contacts(w_head)
-        p_ra, p_sh, f, _, _ = contacts
         integ = self.integrator
-        loads = self._loads(p_ra, p_sh, f)
-        a = integ.acceleration(loads)
+        w = integ.w
+        nR = self.nR
+        if integ.kernel:
+            # the same quantities as the numpy branch, in one compiled call
+            loads, a, v, Mv = self._buffers  # read by step() only (through the cache)
+            v_base, kick = self._velocity_base()
+            h = self._h_next
+            if h is not None and s.substeps == 1:
+                # the step that usually follows (same state, w_head and h) in the same call
+                first = integ.v0 is not None
+                vs_base, vs_kick = (integ.v0, 0.5 * h) if first else (integ.v_half, h)
+                out = np.empty((4, self.n))
+                flags_new = self._flags_spare
+                p_ra, p_sh, f, d_ra, d_af, e_ram, e_kin, p_ram, wkw, fgw = kernels.hammer_evaluate_step(
+                    self._C, w, integ.Kw, v_base, kick, w_head, self.f_g, self.m_row, self._hp, loads, a, v, Mv,
+                    h, integ.v_half, vs_base, vs_kick, self._flags, flags_new, out)
+                self._pending = (integ.steps, w_head, h, out, flags_new)
+            else:
+                p_ra, p_sh, f, d_ra, d_af, e_ram, e_kin, p_ram, wkw, fgw = kernels.hammer_evaluate(
+                    self._C, w, integ.Kw, v_base, kick, w_head, self.ram_released, self.f_g,
+                    self.m_row, self._hp, loads, a, v, Mv)
+            contacts = (p_ra, p_sh, f, d_ra, d_af)
+        else:
+            contacts = self._contacts(w_head)
+            p_ra, p_sh, f, _, _ = contacts
+            loads = self._loads(p_ra, p_sh, f)
+            a = integ.acceleration(loads)
+            v = integ.velocity(a=a)  # v_{n-1/2} + h/2 a_n
+            Mv = self.M @ v
+            e_ram, e_kin = 0.5 * float(v[:nR] @ Mv[:nR]), 0.5 * float(v @ Mv)
+            p_ram, wkw, fgw = float(self.m_row @ v[:nR]), float(w @ integ.Kw), float(self.f_g @ w)
         # step() reuses these while state and w_head are unchanged (same arithmetic)
         self._cache = (integ.steps, w_head, contacts, loads, a)
         self.F_head = f
@@ -338,19 +390,24 @@ class HammerModel:
         self.Q_x = q * self._cos_az
         self.Q_y = q * self._sin_az
         self.contact_af = f > 0.0
-        v = integ.velocity(a=a)  # v_{n-1/2} + h/2 a_n
-        Mv = self.M @ v
-        nR = self.nR
-        w = integ.w
-        self.E_ram_kin = 0.5 * float(v[:nR] @ Mv[:nR])
-        self.E_kin = 0.5 * float(v @ Mv)
-        self.v_ram = float(self.m_row @ v[:nR]) / self.m_ram
-        self.E_strain = 0.5 * float(w @ integ.Kw) + 0.5 * (p_ra * p_ra / s.k_A + f * f / s.k_A + p_sh * p_sh / s.k_H)
-        self.E_pot = self.E_pot0 - float(self.f_g @ w)
+        self.E_ram_kin = e_ram
+        self.E_kin = e_kin
+        self.v_ram = p_ram / self.m_ram
+        self.E_strain = 0.5 * wkw + 0.5 * (p_ra * p_ra / s.k_A + f * f / s.k_A + p_sh * p_sh / s.k_H)
+        self.E_pot = self.E_pot0 - fgw
         if self.F_prev is None:
             self.W_follower = self.W
         else:
             self.W_follower = self.W + 0.5 * (self.F_prev + f) * (w_head - self.wh_prev)
+
+    def state_outputs(self) -> tuple[float, float, float, bool, bool, bool]:
+        """(w_anvil, d_ram_anvil, d_casing_anvil, contact_ra, contact_sh, first blow not over)
+        at the current state, in one call (the properties below, for the component's ports)."""
+        w = self.integrator.w
+        w_a = float(w[self.iA])
+        d_ra = float(w[self.iR]) - w_a
+        d_sh = float(w[self.iS]) - w_a
+        return w_a, d_ra, d_sh, d_ra > 0.0 and not self.ram_released, d_sh > 0.0, not self.blow_over
 
     @property
     def w_anvil(self) -> float:
@@ -393,6 +450,15 @@ class HammerModel:
             )
         integ = self.integrator
         c = self._cache
+        if integ.kernel and n_sub == 1:
+            self._h_next = h
+            p = self._pending
+            self._pending = None
+            if p is not None and p[0] == integ.steps and p[1] == w_head and p[2] == h:
+                self._commit(h, w_head, c[2][2], c[4], p[3], p[4])
+            else:
+                self._kernel_step(dl, w_head, c is not None and c[0] == integ.steps and c[1] == w_head)
+            return
         if c is not None and c[0] == integ.steps and c[1] == w_head:
             _, _, (p_ra, p_sh, f, d_ra, d_af), loads, a = c
         else:
@@ -412,6 +478,43 @@ class HammerModel:
             self._update_flags(d_ra, d_af)
             loads = self._loads(p_ra, p_sh, f)
             integ.step(dl, loads, integ.acceleration(loads))
+
+    def _kernel_step(self, h: float, w_head: float, cached: bool) -> None:
+        """:meth:`step` with one internal step, by the compiled kernel (the same arithmetic)."""
+        integ = self.integrator
+        c = self._cache
+        loads, a = (c[3], c[4]) if cached else self._buffers[:2]
+        first = integ.v0 is not None
+        v_base, kick = (integ.v0, 0.5 * h) if first else (integ.v_half, h)
+        flags = self._flags_spare
+        flags[:] = self._flags
+        out = np.empty((4, self.n))
+        f = kernels.hammer_step(h, w_head, cached, self._C, integ.w, integ.Kw, integ.v_half, v_base,
+                                kick, self.f_g, self.m_row, self._hp, flags, loads, a, out)
+        self._commit(h, w_head, f, a, out, flags)
+
+    def _commit(self, h: float, w_head: float, f: float, a: np.ndarray, out: np.ndarray, flags: np.ndarray) -> None:
+        """Take a step a kernel computed: the work up to t_n, the new flags and state."""
+        integ = self.integrator
+        self._cache = None
+        if self.F_prev is not None:
+            self.W += 0.5 * (self.F_prev + f) * (w_head - self.wh_prev)
+        self.F_prev = f
+        self.wh_prev = w_head
+        self._flags, self._flags_spare = flags, self._flags
+        first = integ.v0 is not None
+        integ.advance(h, out, ())
+        if first:  # the half kick from v0: v_{-1/2} = v0 - h/2 a_0
+            integ.v_half_prev = integ.v0 - (0.5 * h) * a
+            integ.v0 = None
+
+    # the contact flags live in one small array the compiled step updates in place
+    ram_made = property(lambda self: bool(self._flags[0]), lambda self, v: self._flags.__setitem__(0, bool(v)),
+                        doc="the ram has struck the anvil")
+    ram_released = property(lambda self: bool(self._flags[1]), lambda self, v: self._flags.__setitem__(1, bool(v)),
+                            doc="the ram has left the anvil (caught unless second_impact)")
+    blow_over = property(lambda self: bool(self._flags[2]), lambda self, v: self._flags.__setitem__(2, bool(v)),
+                         doc="the first blow is over: the lateral shear is uncoupled from F_head")
 
     # ------------------------------------------------------------------ lateral
     def lateral(self) -> HammerLateral:

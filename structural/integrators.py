@@ -29,6 +29,14 @@ none of this is computed (the state and the motion are the same).
 
 The state may be a vector ``(n,)`` or a block ``(n, m)`` of ``m`` independent load cases
 on the same matrices (the two lateral planes of a pile): every operation is columnwise.
+
+Diagonal systems (modal coordinates) pass ``M`` and ``K`` as vectors: every operation is
+then elementwise, no matrix product and no solve.  ``M`` may also be a function ``h ->
+mass vector``, a step-dependent mass held per step size in the cache like a factorisation:
+with ``mu = 1/sinc^2(omega h/2)`` for unit modal masses the scheme becomes Gautschi's
+trigonometric one, ``q_{n+1} - 2 cos(omega h) q_n + q_{n-1} = 2 (1 - cos(omega h))/omega^2
+f_n`` (exact for each mode's own stiffness, see :mod:`structural.modal`), and the
+kinetic energy uses that mass, so the energy identity above holds unchanged.
 See docs/physics.md for where each model uses it.
 """
 
@@ -42,6 +50,7 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from . import kernels
 from .stepcache import Solver, StepCache, factorise
 
 __all__ = ["CentralDifference", "stable_step"]
@@ -67,42 +76,96 @@ def stable_step(M: Any, K: Any) -> float:
     return 2.0 / math.sqrt(top) if top > 0 else math.inf
 
 
+class _Diagonal:
+    """Solver of a diagonal ``A = diag(d)`` (elementwise, no factorisation), with the mass
+    ``A`` was built from (a step-dependent mass is only known per step size)."""
+
+    def __init__(self, d: np.ndarray, mass: np.ndarray):
+        self.inverse = 1.0 / d
+        self.mass = mass
+
+    def solve(self, x: np.ndarray) -> np.ndarray:
+        return self.inverse * x
+
+
 class CentralDifference:
     """State and step of ``M a + C v + K w = f`` (see the module docstring for the scheme).
 
-    ``M``, ``K``: square (sparse or dense) matrices; ``c``: ``None`` (undamped), a vector
-    (diagonal dashpots) or a matrix.  ``shape`` is the state's shape, ``(n,)`` or ``(n, m)``.
-    Attributes after each :meth:`step`: ``w`` (w_{n+1}), ``w_prev`` (w_n), ``v_half``
-    (v_{n+1/2}), ``v_half_prev``, ``Kw`` (K w_{n+1}), ``h_last``, ``steps``; with energies
-    ``E_kin``, ``E_strain``, ``W_ext``, ``W_damp``, ``dw``.  Arrays are rebound, never
-    mutated, so a caller may keep references (views) to a previous state.
+    ``M``, ``K``: square (sparse or dense) matrices, or vectors for a diagonal system;
+    ``M`` may also be a function ``h -> mass vector`` (a step-dependent diagonal mass, built
+    once per step size in the cache).  ``c``: ``None`` (undamped), a vector (diagonal
+    dashpots) or a matrix (not with a diagonal mass).  ``shape`` is the state's shape,
+    ``(n,)`` or ``(n, m)``.  Attributes after each :meth:`step`: ``w`` (w_{n+1}), ``w_prev``
+    (w_n), ``v_half`` (v_{n+1/2}), ``v_half_prev``, ``Kw`` (K w_{n+1}), ``h_last``,
+    ``steps``; with energies ``E_kin``, ``E_strain``, ``W_ext``, ``W_damp``, ``dw``.  Arrays
+    are rebound, never mutated, so a caller may keep references (views) to a previous state.
+
+    ``kernel``: step by the compiled kernels of :mod:`structural.kernels` (band matrices of
+    half-bandwidth <= 2 with diagonal or no dashpots, and diagonal systems); default: when
+    numba is installed.  The numpy path gives the same steps to round-off (docs/performance.md).
     """
 
+    #: largest half-bandwidth of M and K for which the compiled band kernel is used
+    KERNEL_BANDWIDTH = kernels.P
+
     def __init__(self, M: Any, K: Any, c: Any = None, *, shape: tuple[int, ...] | None = None,
-                 energies: bool = True, rtol: float = 1e-9):
-        n = M.shape[0]
-        if M.shape != (n, n) or K.shape != (n, n):
+                 energies: bool = True, rtol: float = 1e-9, kernel: bool | None = None):
+        self._mass_of_step = M if callable(M) else None
+        self.diagonal = callable(M) or np.ndim(M) == 1
+        n = K.shape[0]
+        if self.diagonal:
+            if (not callable(M) and M.shape != (n,)) or K.shape not in ((n,), (n, n)):
+                raise ValueError(f"CentralDifference: diagonal mass {getattr(M, 'shape', 'function')} and K {K.shape} "
+                                 f"must be of one size")
+        elif M.shape != (n, n) or K.shape != (n, n):
             raise ValueError(f"CentralDifference: M {M.shape} and K {K.shape} must be square and of one size")
         self.M, self.K = M, K
         self.n = n
         self.shape = (n,) if shape is None else tuple(shape)
         if self.shape[0] != n or len(self.shape) > 2:
             raise ValueError(f"CentralDifference: shape {self.shape!r}; expected ({n},) or ({n}, m)")
+        col = (lambda x: x) if len(self.shape) == 1 else (lambda x: x[:, None])
+        self._col = col
+        if K.ndim == 1:
+            k_vec = col(np.asarray(K, float))
+            self._K_apply = k_vec.__mul__
+        else:
+            self._K_apply = K.__matmul__
         if c is None:
             self._c_vec = None
             self._C = None
         elif sp.issparse(c) or (isinstance(c, np.ndarray) and c.ndim == 2):
+            if self.diagonal:
+                raise ValueError("CentralDifference: a diagonal mass takes diagonal dashpots (a vector) or none")
             self._c_vec, self._C = None, c
         else:
             cv = np.asarray(c, float)
             if cv.shape != (n,):
                 raise ValueError(f"CentralDifference: dashpot vector of shape {cv.shape}; expected ({n},)")
-            self._c_vec = cv if len(self.shape) == 1 else cv[:, None]
+            self._c_vec = col(cv)
             self._C = None
         self.energies = energies
         self._undamped = self._c_vec is None and self._C is None
-        self._m_solver: Solver | None = None
-        self._cache: StepCache[Solver] = StepCache(self._factorise, rtol=rtol)
+        self._m_solver: Any = None
+        # a step-dependent mass makes even the undamped solver depend on h
+        self._per_step = not self._undamped or self._mass_of_step is not None
+        self._cache: StepCache[Any] = StepCache(self._factorise, rtol=rtol)
+        self._band: tuple[Any, ...] | None = None
+        if kernel is None:
+            kernel = kernels.NUMBA
+        if kernel and not self.diagonal and self._C is None:
+            p, pm = kernels.half_bandwidth(K), kernels.half_bandwidth(M)
+            if max(p, pm) <= self.KERNEL_BANDWIDTH:
+                c_k = np.zeros(0) if self._c_vec is None else np.ascontiguousarray(self._c_vec.ravel())
+                self._band = (kernels.band(K), c_k if c_k.shape[0] else np.zeros(n), kernels.band(M))
+                self._band_cache: StepCache[Any] = StepCache(self._band_factor, rtol=rtol)
+        self.kernel = self._band is not None
+        # diagonal systems (modal coordinates) step in one elementwise compiled call
+        self._diag_kernel = bool(kernel) and self.diagonal and len(self.shape) == 1 and K.ndim == 1
+        if self._diag_kernel:
+            self._k_diag = np.ascontiguousarray(K, float)
+            self._c_diag = np.zeros(n) if self._c_vec is None else np.ascontiguousarray(self._c_vec.ravel())
+        self._tmp = np.empty(self.shape)
         self.reset()
 
     # ------------------------------------------------------------------ set-up
@@ -113,7 +176,14 @@ class CentralDifference:
             return self._C @ v
         return 0.0
 
-    def _factorise(self, h: float) -> Solver:
+    def _diagonal_mass(self, h: float) -> np.ndarray:
+        return np.asarray(self._mass_of_step(h) if self._mass_of_step is not None else self.M, float)
+
+    def _factorise(self, h: float) -> Any:
+        if self.diagonal:
+            m = self._diagonal_mass(h)
+            d = m if self._c_vec is None else m + 0.5 * h * self._c_vec.ravel()
+            return _Diagonal(self._col(d), self._col(m))
         if self._c_vec is not None:
             c = self._c_vec.ravel()
             A = self.M + (sp.diags(0.5 * h * c) if sp.issparse(self.M) else np.diag(0.5 * h * c))
@@ -123,18 +193,36 @@ class CentralDifference:
             A = self.M
         return factorise(A)
 
-    def solver(self, h: float) -> Solver:
+    def _band_factor(self, h: float) -> np.ndarray:
+        Kb, c, Mb = self._band
+        A = sp.csr_matrix(self.M) + sp.diags(0.5 * h * c)
+        return kernels.pack(Kb, *kernels.cholesky_band(A), c, Mb)
+
+    def kernel_constants(self, h: float) -> np.ndarray:
+        """The packed constants (:func:`structural.kernels.pack`) of the band kernel for step
+        ``h`` (undamped: one set for every ``h``)."""
+        return self._band_cache.get(0.0 if self._undamped else h)
+
+    def solver(self, h: float) -> Any:
         """The (cached) solver of ``M + h/2 C`` for step ``h`` (undamped: of ``M``, built once)."""
-        if self._undamped:
+        if not self._per_step:
             if self._m_solver is None:
-                self._m_solver = factorise(self.M)
+                self._m_solver = self._factorise(0.0)
             return self._m_solver
         return self._cache.get(h)
 
+    def _mass_apply(self, v: np.ndarray, h: float | None) -> np.ndarray:
+        """``M v`` with the mass of step ``h`` (a diagonal step-dependent mass: of the cache)."""
+        if self.diagonal:
+            return self.solver(0.0 if h is None else h).mass * v
+        return self.M @ v
+
     @property
     def factorisations(self) -> int:
-        """How many times ``M + h/2 C`` (or ``M``) has been factorised."""
-        return self._cache.builds + (self._m_solver is not None)
+        """How many times ``M + h/2 C`` (or ``M``) has been factorised (for the numpy solver or
+        for the band kernel)."""
+        band = self._band_cache.builds if self._band is not None else 0
+        return self._cache.builds + band + (self._m_solver is not None)
 
     def reset(self, w0: np.ndarray | None = None, v0: np.ndarray | None = None) -> None:
         """State ``w0`` (default zero); at rest (``v_{-1/2} = 0``) or, with ``v0``, moving at ``v0``."""
@@ -143,13 +231,13 @@ class CentralDifference:
         self.v_half = np.zeros(self.shape)
         self.v_half_prev = self.v_half
         self.v0 = None if v0 is None else np.array(v0, float).reshape(self.shape)
-        self.Kw = self.K @ self.w
+        self.Kw = self._K_apply(self.w)
         self.h_last: float | None = None
         self.steps = 0
         self.W_ext = 0.0
         self.W_damp = 0.0
         self.dw = np.zeros(self.shape)
-        self.E_kin = 0.0 if self.v0 is None else 0.5 * float(np.vdot(self.v0, self.M @ self.v0))
+        self.E_kin = 0.0 if self.v0 is None else 0.5 * float(np.vdot(self.v0, self._mass_apply(self.v0, None)))
         self.E_strain = 0.5 * float(np.vdot(self.w, self.Kw))
 
     # ------------------------------------------------------------------ step
@@ -165,7 +253,21 @@ class CentralDifference:
         ``a``: for an undamped system, ``M^-1 (f - K w_n)`` if the caller already has it
         (:meth:`acceleration`), saving the solve; the result is the same to the bit.
         """
-        if a is None or not self._undamped:
+        if self._diag_kernel and a is None and self.v0 is None:
+            S = self.solver(h)
+            out = np.empty((4,) + self.shape)
+            e = kernels.cd_step_diag(h, np.ascontiguousarray(f, float), self.w, self.w_prev, self.v_half, self.Kw,
+                                     self._k_diag, S.inverse, self._c_diag, S.mass, self.energies, out)
+            self.advance(h, out, e)
+            return
+        if self._band is not None:
+            if a is None and self.v0 is None:
+                self._kernel_step(h, f)
+                return
+            if a is not None and self._undamped and len(self.shape) == 1:
+                self._kernel_kick(h, f, a)
+                return
+        if a is None or self._per_step:
             S = self.solver(h)
             v_ref = self.v_half if self.v0 is None else self.v0
             a = S.solve(self._rhs(f, v_ref))
@@ -178,7 +280,7 @@ class CentralDifference:
             v_old, v_new = v0 - half, v0 + half
             self.v0 = None
         w_new = self.w + h * v_new
-        Kw_new = self.K @ w_new
+        Kw_new = self._K_apply(w_new)
         if self.energies:
             vbar = 0.5 * (v_new + v_old)
             dw = 0.5 * (w_new - self.w_prev)
@@ -186,10 +288,54 @@ class CentralDifference:
             self.W_ext += float(np.vdot(f, dw))
             if not self._undamped:
                 self.W_damp += h * float(np.vdot(vbar, self._damp(vbar)))
+            self.E_kin = 0.5 * float(np.vdot(v_new, self._mass_apply(v_new, h)))
+            self.E_strain = 0.5 * float(np.vdot(self.w, Kw_new))
+        self.w_prev, self.w, self.Kw = self.w, w_new, Kw_new
+        self.v_half_prev, self.v_half = v_old, v_new
+        self.h_last = h
+        self.steps += 1
+
+    def _kernel_step(self, h: float, f: np.ndarray) -> None:
+        """:meth:`step` by the compiled band kernel (the same arithmetic in one pass)."""
+        out = np.empty((4,) + self.shape)
+        e = kernels.cd_step_any(h, np.ascontiguousarray(f, float), self.w, self.w_prev, self.v_half,
+                                self._band_cache.get(h), self.energies, out, self._tmp)
+        self.advance(h, out, e)
+
+    def _kernel_kick(self, h: float, f: np.ndarray, a: np.ndarray) -> None:
+        """:meth:`step` of an undamped system with the acceleration given, by the band kernel."""
+        out = np.empty((4,) + self.shape)
+        if self.v0 is None:
+            v_old = self.v_half
+            kernels.cd_kick(h, h, a, self.w, v_old, self.kernel_constants(h), out)
+        else:  # first step from a given velocity: half a kick
+            kernels.cd_kick(0.5 * h, h, a, self.w, self.v0, self.kernel_constants(h), out)
+            v_old = self.v0 - (0.5 * h) * a
+            self.v0 = None
+        w_new, v_new, Kw_new, _ = out
+        if self.energies:
+            vbar = 0.5 * (v_new + v_old)
+            dw = 0.5 * (w_new - self.w_prev)
+            self.dw = dw
+            self.W_ext += float(np.vdot(f, dw))
             self.E_kin = 0.5 * float(np.vdot(v_new, self.M @ v_new))
             self.E_strain = 0.5 * float(np.vdot(self.w, Kw_new))
         self.w_prev, self.w, self.Kw = self.w, w_new, Kw_new
         self.v_half_prev, self.v_half = v_old, v_new
+        self.h_last = h
+        self.steps += 1
+
+    def advance(self, h: float, out: np.ndarray, energies: tuple[float, ...]) -> None:
+        """Take the step a band kernel computed: ``out`` = (w_new, v_new, Kw_new, dw) and
+        ``energies`` = (E_kin, E_strain, dW_ext, dW_damp) (ignored without energies)."""
+        w_new, v_new, Kw_new, dw = out
+        if self.energies:
+            self.dw = dw
+            self.E_kin, self.E_strain = energies[0], energies[1]
+            self.W_ext += energies[2]
+            self.W_damp += energies[3]
+        self.w_prev, self.w, self.Kw = self.w, w_new, Kw_new
+        self.v_half_prev, self.v_half = self.v_half, v_new
         self.h_last = h
         self.steps += 1
 
@@ -206,19 +352,33 @@ class CentralDifference:
         if self.steps == 0:
             return np.zeros(self.shape) if self.v0 is None else self.v0.copy()
         h = self.h_last
-        if a is not None and self._undamped:
+        if a is not None and not self._per_step:
             return self.v_half + (0.5 * h) * a
         if f is None:
             return 1.5 * self.v_half - 0.5 * self.v_half_prev
-        return self.v_half + (0.5 * h) * self.solver(h).solve(self._rhs(f, self.v_half))
+        return self.v_half + (0.5 * h) * self.increment(h, f)
+
+    def increment(self, h: float, f: np.ndarray) -> np.ndarray:
+        """``(v_{n+1/2} - v_{n-1/2}) / h`` that :meth:`step` ``(h, f)`` takes from the current
+        state: the scheme's acceleration at t_n, ``(M + h/2 C)^-1 (f - K w_n - C v_{n-1/2})``."""
+        return self.solver(h).solve(self._rhs(f, self.v_half))
 
     def acceleration(self, f: np.ndarray) -> np.ndarray:
-        """``M^-1 (f - K w_n - C v_n)`` at the current state, ``v_n`` from :meth:`velocity`."""
-        if self._m_solver is None:
-            self._m_solver = factorise(self.M)
+        """``M^-1 (f - K w_n - C v_n)`` at the current state, ``v_n`` from :meth:`velocity`
+        (a step-dependent mass: that of the last step; with the band kernel: its factor)."""
+        if self._band is not None and self._undamped:
+            a = np.empty(self.shape)
+            kernels.band_solve(self.kernel_constants(0.0), np.ascontiguousarray(f - self.Kw).ravel(), a.ravel())
+            return a
+        if self._per_step and self._mass_of_step is not None:
+            S = _Diagonal(self.solver(self.h_last or 0.0).mass, None)
+        else:
+            if self._m_solver is None:
+                self._m_solver = factorise(self.M) if not self.diagonal else _Diagonal(self._col(self._diagonal_mass(0.0)), None)
+            S = self._m_solver
         if self._undamped:
-            return self._m_solver.solve(f - self.Kw)
-        return self._m_solver.solve(f - self.Kw - self._damp(self.velocity()))
+            return S.solve(f - self.Kw)
+        return S.solve(f - self.Kw - self._damp(self.velocity()))
 
     # ------------------------------------------------------------------ state
     _STATE = ("w", "w_prev", "v_half", "v_half_prev", "v0", "Kw", "h_last", "steps", "W_ext", "W_damp", "dw",
