@@ -232,6 +232,11 @@ class Pile(Component):
             self.model.static_equilibrium(self.F_head, self.Q_head_x, self.Q_head_y, self.q_sleeve_x, self.q_sleeve_y)
         self._publish()
 
+    def static_solve(self) -> None:
+        """Static equilibrium under the current inputs, at rest (coupled static start)."""
+        self.model.static_equilibrium(self.F_head, self.Q_head_x, self.Q_head_y, self.q_sleeve_x, self.q_sleeve_y)
+        self._publish()
+
     def max_step(self) -> float:
         return self.model.max_step()
 
