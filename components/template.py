@@ -151,6 +151,14 @@ class Template(Component):
         self._publish()
         self.evaluate()
 
+    def static_solve(self) -> None:
+        """Static deflection under self-weight and the current F_sleeve, M_sleeve, at rest."""
+        self._gather()
+        self.model.initialise(self._loads)
+        self.E_strain_0 = self.model.E_strain
+        self._publish()
+        self.evaluate()
+
     def max_step(self) -> float:
         return self.model.max_step()
 
