@@ -183,6 +183,10 @@ class Hammer(Component):
         self._publish_state()
         self.evaluate()
 
+    def static_solve(self) -> None:
+        """Static state on the follower top at the current ``w_head`` (eq. 3.27), ram at v0."""
+        self.initialise()
+
     def max_step(self) -> float:
         return self._model.max_step()
 
