@@ -71,6 +71,8 @@ class Contact(Component):
     azimuth: float = parameter(0.0, unit="deg", description="one_sided: direction of the wall the pile presses on, from x towards y", validator=finite)
     friction: float = parameter(0.0, unit="1", description="vertical Coulomb friction coefficient (0: off)", validator=non_negative)
     friction_velocity: float = parameter(1e-3, unit="m/s", description="regularisation velocity of the friction (tanh)", validator=positive)
+    u_sleeve_ref: np.ndarray = parameter(np.zeros(3), unit="m", description="sleeve displacement at which the pile sits centred (e.g. the template's self-weight deflection: the pile is stabbed after the template is placed)", shape=(3,), validator=finite)
+    rot_sleeve_ref: np.ndarray = parameter(np.zeros(3), unit="rad", description="sleeve rotation at which the pile sits centred (see u_sleeve_ref)", shape=(3,), validator=finite)
     # ---------------------------------------------------------------- geometry (same as the pile's)
     pile_length: float = parameter(55.0, unit="m", description="pile length (as the pile's)", validator=positive)
     follower_length: float = parameter(8.0, unit="m", description="follower length (as the pile's)", validator=non_negative)
@@ -140,12 +142,15 @@ class Contact(Component):
         super().setup(start_time)
         self._law = self.law()
         self.d_nodes[...] = self._law.depths
+        self._u_ref = np.array(np.broadcast_to(np.asarray(self.u_sleeve_ref, float), (3,)))
+        self._rot_ref = np.array(np.broadcast_to(np.asarray(self.rot_sleeve_ref, float), (3,)))
         self._prev: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None
         self._W = (0.0, 0.0)
         self.evaluate()
 
     def evaluate(self) -> None:
-        st = self._law.evaluate(self.u_pile_x, self.u_pile_y, self.u_sleeve, self.rot_sleeve, self.v_pile_z, self.v_sleeve)
+        st = self._law.evaluate(self.u_pile_x, self.u_pile_y, self.u_sleeve - self._u_ref, self.rot_sleeve - self._rot_ref,
+                                self.v_pile_z, self.v_sleeve)
         self.q_pile_x = st.q_x
         self.q_pile_y = st.q_y
         self.q_pile_z = st.q_z
