@@ -78,7 +78,11 @@ def build(
     alpha_deg: float = 1.0,
     damping: bool = True,
     static_start: bool = True,
+    replace: dict[str, Any] | None = None,
 ) -> System:
+    """The coupled system; ``replace`` maps component names ("hammer", "pile", "contact",
+    "template") to instances used instead of the native ones (e.g. their FMUs, built from
+    the native component's parameters, see :func:`native_components`)."""
     hammer = Hammer(E_blow=E_blow, k_A=k_A, alpha=np.radians(alpha_deg), azimuth=np.radians(azimuth_deg))
     pile = Pile(penetration=penetration, inclination=inclination_deg, azimuth=azimuth_deg,
                 shaft_damping=bool(damping), **hammer_lateral_parameters(hammer.lateral_properties()))
@@ -86,10 +90,10 @@ def build(
     ref = self_weight_sleeve_position(template)
     contact = Contact.for_pile(pile, K=K, u_sleeve_ref=ref[:3], rot_sleeve_ref=ref[3:])
     system = System("britannia")
-    system.add("pile", pile)
-    system.add("hammer", hammer)
-    system.add("contact", contact)
-    system.add("template", template)
+    parts = {"pile": pile, "hammer": hammer, "contact": contact, "template": template}
+    parts.update(replace or {})
+    for name, comp in parts.items():
+        system.add(name, comp)
     for out, inp in HAMMER_TO_PILE:
         system.connect(f"hammer.{out}", f"pile.{inp}")
     for out, inp in PILE_TO_HAMMER:
@@ -98,7 +102,8 @@ def build(
         system.connect(src, dst)
     system.leave_free("contact.w_pile", "contact.v_pile_z", reason="no friction in the sleeve (friction = 0)")
     if static_start:
-        system.initialise_statically(method="newton", tol=1e-10)
+        # atol: a load case that is zero by symmetry converges to round-off, not to a relative tolerance
+        system.initialise_statically(method="newton", tol=1e-10, atol=1e-12)
     return system
 
 

@@ -1,0 +1,282 @@
+"""The Britannia blow (thesis 4.4, ch. 5): static start, hand check of the static contact
+force, energy closure, rigid-sleeve twin, FMU swap, every case runs cleanly."""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+import numpy as np
+import pytest
+from scipy import integrate
+
+from components.contact import Contact
+from components.hammer import Hammer
+from components.hammer_pile import HAMMER_TO_PILE, PILE_TO_HAMMER
+from components.pile import Pile, hammer_lateral_parameters
+from components.template import Template
+from cosim.system import System
+from scenarios import britannia as B
+from structural.integrators import CentralDifference
+from structural.soil import SoilProfile
+
+H = 1e-5
+
+
+def wave_arrival(pile: Pile) -> float:
+    """Earliest arrival (s) of a disturbance from the follower top at the sleeve's top node:
+    the bar velocity sqrt(E/rho) bounds axial and (Rayleigh-beam) flexural group velocities."""
+    z_top = float(pile.z_sleeve[0])
+    return z_top / math.sqrt(pile.E / pile.rho)
+
+
+@pytest.fixture(scope="module")
+def start():
+    system = B.build()
+    pile = system["pile"]
+    pile.setup()
+    t_arr = wave_arrival(pile)
+    r = system.run(math.floor(t_arr / H) * H, H, record=B.RECORD + ["template.a_sleeve"], progress=False)
+    return r, t_arr
+
+
+def test_nothing_moves_until_the_first_wave_reaches_the_sleeve(start):
+    r, t_arr = start
+    assert 3e-3 < t_arr < 5e-3  # 20.6 m of steel at 5.19 km/s
+    assert r.metadata["static_initialisation"]["iterations"] <= 3
+    a = r["template.a_sleeve"]
+    assert np.max(np.abs(a)) < 1e-3
+    F = r["contact.F_sleeve"]
+    assert np.max(np.abs(F - F[0])) <= 1e-6 * np.max(np.abs(F[0]))
+    assert abs(F[0, 0]) > 1e4  # the inclined pile does hang on the sleeve
+
+
+def hand_static_force(penetration: float = 40.0, inclination_deg: float = 1.0, K: float = 0.214e9) -> float:
+    """Force (N, x) of the inclined pile hanging on the sleeve, by hand.
+
+    Above the mudline the pile is a cantilever (unit-load method, curvature M/EI) carrying
+    its buoyant lateral weight, the hammer's lateral weight at its centre of gravity and the
+    hammer's static shear F_static sin(alpha); below it a semi-infinite beam on Winkler
+    springs (Hetenyi: y0 = 2 lam (H + lam M)/k, theta0 = 2 lam^2 (H + 2 lam M)/k, plus the
+    uniform q/k of the embedded weight).  The sleeve is a translational spring K and a
+    rotational spring K h^2/12 (the distributed spring over the height h) at the sleeve
+    centre, in series with the template's translational compliance at SP2 in x.
+    """
+    ham = Hammer()
+    lat = hammer_lateral_parameters(ham.lateral_properties())
+    p = Pile(penetration=penetration, inclination=inclination_deg, **lat)
+    E, g, rho, rw = p.E, p.g, p.rho, p.rho_water
+
+    def tube(D: float, t: float) -> tuple[float, float]:
+        ri = D / 2 - t
+        return math.pi * ((D / 2) ** 2 - ri**2), math.pi / 4 * ((D / 2) ** 4 - ri**4)
+
+    A_p, I_p = tube(p.pile_diameter, p.pile_wall)
+    A_f, _ = tube(p.follower_diameter, p.follower_wall)
+    EI = E * I_p
+    si = math.sin(math.radians(inclination_deg))
+    L_p = p.pile_length - penetration
+    L_f = L_p + p.follower_length
+    q_pw, q_fw, q_s = (rho - rw) * A_p * g * si, (rho - rw) * A_f * g * si, rho * A_p * g * si
+    P_h, e_h = lat["hammer_mass"] * g * si, lat["hammer_cog_height"]
+    ham.setup()
+    Q = ham.model.F_static * math.sin(ham.alpha)
+    k = SoilProfile(G=p.soil_G, rho=p.soil_rho, nu=p.soil_nu, V_s=p.soil_Vs,
+                    frequency=p.soil_frequency).lateral(p.pile_diameter / 2)[0]
+    lam = (k / (4 * EI)) ** 0.25
+    assert lam * penetration > 5  # long pile: semi-infinite
+    s_c = p.sleeve_top_above_mudline - p.sleeve_height / 2
+
+    def q(s: float) -> float:
+        return q_pw if s < L_p else q_fw
+
+    def M_loads(s: float) -> float:
+        Mq = integrate.quad(lambda x: q(x) * (x - s), s, L_f, points=[L_p])[0]
+        return Mq + P_h * (L_f + e_h - s) + Q * (L_f - s)
+
+    H_loads = q_pw * L_p + q_fw * p.follower_length + P_h + Q
+
+    def response(R: float, Ms: float) -> np.ndarray:
+        H0, M0 = H_loads + R, M_loads(0.0) + R * s_c + Ms
+        y0 = q_s / k + 2 * lam * (H0 + lam * M0) / k
+        th0 = 2 * lam**2 * (H0 + 2 * lam * M0) / k
+
+        def Mb(s: float) -> float:
+            return M_loads(s) + R * (s_c - s) + Ms
+
+        u = y0 + th0 * s_c + integrate.quad(lambda s: (s_c - s) * Mb(s) / EI, 0, s_c)[0]
+        th = th0 + integrate.quad(lambda s: Mb(s) / EI, 0, s_c)[0]
+        return np.array([u, th])
+
+    r0 = response(0.0, 0.0)
+    G = np.column_stack([response(1.0, 0.0) - r0, response(0.0, 1.0) - r0])
+    T = Template()
+    T.setup()
+
+    def sleeve_x(F: float) -> float:
+        T.F_sleeve[...] = [F, 0.0, 0.0]
+        T.M_sleeve[...] = 0.0
+        T.static_solve()
+        return float(T.u_sleeve[0])
+
+    c_xx = (sleeve_x(1e4) - sleeve_x(0.0)) / 1e4
+    Kd = np.diag([K, K * p.sleeve_height**2 / 12])
+    R, _ = np.linalg.solve(np.eye(2) + Kd @ G + np.diag([K * c_xx, 0.0]), -Kd @ r0)
+    return -R
+
+
+def test_static_contact_force_matches_the_hand_calculation(start):
+    r, _ = start
+    F0 = r["contact.F_sleeve"][0]
+    hand = hand_static_force()
+    # residual differences: segment springs vs a continuous one, the template's rotation and
+    # its x-y coupling (F_y is 6 % of F_x), the 0.5 m grid
+    assert F0[0] == pytest.approx(hand, rel=0.03)
+    # global balance: the lateral weight the soil does not carry is on the sleeve
+    assert abs(F0[1]) < 0.1 * F0[0]
+
+
+@pytest.fixture(scope="module")
+def undamped():
+    system = B.build(damping=False)
+    return system.run(0.06, H, record=B.RECORD, progress=False)
+
+
+def test_energy_closes_without_damping(undamped):
+    """Energy of all four components (dashpots off, template undamped): closes to the
+    hammer-pile interface's coupling error; the contact interfaces close to round-off."""
+    r = undamped
+    E0 = float(r["hammer.E_ram_kin"][0])
+    assert np.max(np.abs(r["pile.W_damp_lateral"])) == 0.0 and np.max(np.abs(r["template.W_damp"])) == 0.0
+    bal = B.energy_closure(r)
+    mism = B.interface_mismatch(r)
+    assert np.max(np.abs(bal - bal[0])) / E0 < 5e-3
+    assert np.max(np.abs(mism["contact-pile (q_sleeve)"])) / E0 < 1e-6
+    assert np.max(np.abs(mism["contact-template (F, M_sleeve)"])) / E0 < 1e-6
+    # what is left is the work across the hammer-pile interface, counted differently by the
+    # two sides (trapezoidal on the hammer, F_n dw on the pile)
+    hp = mism["hammer-pile (F_head)"]
+    assert np.max(np.abs(bal - bal[0] - hp + hp[0])) / E0 < 1e-3
+
+
+# ----------------------------------------------------------------------------- rigid sleeve twin
+class SpringPile(Pile):
+    """A pile with linear springs ``_spring`` (matrix on the sleeve nodes) built into K_lat."""
+
+    def setup(self, start_time: float = 0.0) -> None:
+        super().setup(start_time)
+        m = self.model
+        n = m.n_nodes
+        sn = m.sleeve_nodes
+        extra = np.zeros((n, n))
+        extra[sn, sn] = self._spring
+        import scipy.sparse as sp
+
+        m.K_lat = (m.K_lat + sp.csr_matrix(extra)).tocsr()
+        m.lateral = CentralDifference(m.M_lat, m.K_lat, m.c_lat, shape=(n, 2), energies=m.energies)
+        m.reset()
+        self._publish()
+
+
+def _hammer_pile(pile: Pile, hammer: Hammer) -> System:
+    s = System("twin")
+    s.add("pile", pile)
+    s.add("hammer", hammer)
+    for out, inp in HAMMER_TO_PILE:
+        s.connect(f"hammer.{out}", f"pile.{inp}")
+    for out, inp in PILE_TO_HAMMER:
+        s.connect(f"pile.{out}", f"hammer.{inp}")
+    return s
+
+
+def test_rigid_sleeve_contact_equals_a_pile_with_the_spring_built_in():
+    K = 2.1e9
+    kw = dict(penetration=40.0, inclination=1.0)
+    ham = Hammer()
+    lat = hammer_lateral_parameters(ham.lateral_properties())
+    pile = Pile(**kw, **lat)
+    s = _hammer_pile(pile, ham)
+    contact = Contact.for_pile(pile, K=K)
+    s.add("contact", contact)
+    from components.contact import pile_connections
+
+    for a, b in pile_connections("pile", "contact", None):
+        s.connect(a, b)
+    s.leave_free("contact.u_sleeve", "contact.rot_sleeve", "contact.v_sleeve", "contact.omega_sleeve",
+                 "contact.w_pile", "contact.v_pile_z", reason="rigid fixed sleeve")
+    s.initialise_statically(tol=1e-12)
+    rec = ["pile.u_sleeve_x", "pile.u_head_x", "pile.du_sleeve_x", "pile.u_field_y"]
+    r1 = s.run(0.02, H, record=rec, progress=False)
+
+    contact.setup()
+    law = contact._law
+    ham2 = Hammer()
+    twin = SpringPile(**kw, **lat)
+    twin._spring = law.B.T @ np.diag(law.k_seg) @ law.B
+    r2 = _hammer_pile(twin, ham2)
+    r2.leave_free("pile.q_sleeve_x", "pile.q_sleeve_y", reason="spring built in")
+    r2 = r2.run(0.02, H, record=rec, progress=False)
+    for n in rec:
+        scale = np.max(np.abs(r2[n]))
+        assert np.max(np.abs(r1[n] - r2[n])) <= 1e-8 * scale, n
+    # and the blow did move the pile in the sleeve
+    u = r2["pile.u_sleeve_x"]
+    assert np.max(np.abs(u - u[0])) > 1e-3 * np.max(np.abs(u[0]))
+
+
+# ----------------------------------------------------------------------------- FMU swap
+def test_contact_fmu_changes_nothing(tmp_path):
+    from cosim import export_fmu
+    from cosim.fmu import FMUComponent
+
+    rec = ["contact.F_sleeve", "template.u_sleeve", "pile.u_sleeve_x", "hammer.F_head"]
+    native = B.build()
+    r1 = native.run(0.006, H, record=rec, progress=False)
+    fmu = export_fmu(Contact(**native["contact"].parameters), tmp_path / "contact.fmu", 2)
+    r2 = B.build(replace={"contact": FMUComponent(fmu)}).run(0.006, H, record=rec, progress=False)
+    for n in rec:
+        scale = np.max(np.abs(r1[n])) or 1.0
+        assert np.max(np.abs(r1[n] - r2[n])) <= 1e-10 * scale, n
+
+
+# ----------------------------------------------------------------------------- cases
+CASES = [dict(K=k) for k in (0.21e9, 2.1e9, 21e9, 210e9, 2100e9)] + [
+    dict(penetration=50.5), dict(inclination_deg=0.0), dict(inclination_deg=0.0, alpha_deg=0.0),
+    dict(E_blow=12e3, k_A=30e9)]
+
+
+@pytest.mark.parametrize("case", CASES, ids=lambda c: ",".join(f"{k}={v:g}" for k, v in c.items()))
+def test_every_case_runs_cleanly(case):
+    system = B.build(**case)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        r = system.run(2e-3, H, record=B.RECORD, progress=False)
+    assert r.status == "completed"
+    F = r["contact.F_sleeve"]
+    assert np.all(np.isfinite(F))
+    if case.get("inclination_deg", 1.0) == 0.0 and case.get("alpha_deg", 1.0) == 0.0:
+        assert np.max(np.abs(F[0])) < 1e-6  # upright pile, upright hammer: no static contact force
+    elif case.get("inclination_deg", 1.0) == 0.0:
+        # only the hammer's static shear F_static sin(alpha) at the follower top leans on the sleeve
+        assert 1e3 < F[0, 0] < 1e4
+    else:
+        assert F[0, 0] > 1e3
+
+
+def test_lateral_period_grows_with_a_softer_contact():
+    T = [float(B.lateral_period(40.0, K)[0]) for K in (21e9, 2.1e9, 0.21e9)]
+    assert T[0] < T[1] < T[2]
+    free = B.lateral_period(40.0, 1e-3)[0]  # practically no contact
+    assert T[2] < free
+
+
+def test_filter_is_the_thesis_filter():
+    t = np.arange(0, 1.0, 1e-4)
+    mid = slice(2000, 8000)
+    low = B.filtered(t, np.sin(2 * np.pi * 50 * t))[mid]
+    high = B.filtered(t, np.sin(2 * np.pi * 1000 * t))[mid]
+    # zero phase, run twice: the 50 Hz line passes within twice the 0.5 dB ripple, in phase;
+    # the 1 kHz line is at least 75 dB down
+    assert 10 ** (-1.0 / 20) - 1e-9 <= np.max(np.abs(low)) <= 1 + 1e-9
+    assert np.max(np.abs(low - np.sin(2 * np.pi * 50 * t[mid]))) < 0.11
+    assert np.max(np.abs(high)) < 10 ** (-75 / 20)
