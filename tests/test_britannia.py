@@ -225,16 +225,30 @@ def test_rigid_sleeve_contact_equals_a_pile_with_the_spring_built_in():
 
 
 # ----------------------------------------------------------------------------- FMU swap
-def test_contact_fmu_changes_nothing(tmp_path):
+@pytest.fixture(scope="module")
+def native_short():
+    system = B.build()
+    return system, system.run(0.006, H, record=FMU_RECORD, progress=False)
+
+
+FMU_RECORD = ["contact.F_sleeve", "template.u_sleeve", "template.a_accel", "pile.u_sleeve_x", "hammer.F_head", "pile.w_head"]
+
+
+# The pile and template FMUs are left out: an FMU does not re-settle when its inputs change
+# after initialise() (exitInitializationMode), so it cannot take part in the coupled static
+# start (docs/britannia.md); the hammer's and the contact's static states do not need it.
+@pytest.mark.parametrize("name", ["hammer", "contact"])
+def test_swapping_a_component_for_its_fmu_changes_nothing(native_short, name, tmp_path):
     from cosim import export_fmu
     from cosim.fmu import FMUComponent
 
-    rec = ["contact.F_sleeve", "template.u_sleeve", "pile.u_sleeve_x", "hammer.F_head"]
-    native = B.build()
-    r1 = native.run(0.006, H, record=rec, progress=False)
-    fmu = export_fmu(Contact(**native["contact"].parameters), tmp_path / "contact.fmu", 2)
-    r2 = B.build(replace={"contact": FMUComponent(fmu)}).run(0.006, H, record=rec, progress=False)
-    for n in rec:
+    system, r1 = native_short
+    c = system[name]
+    fmu = export_fmu(type(c)(**c.parameters), tmp_path / f"{name}.fmu", 2)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # FMI variables that are no ports (none here) are named in a warning
+        r2 = B.build(replace={name: FMUComponent(fmu)}).run(0.006, H, record=FMU_RECORD, progress=False)
+    for n in FMU_RECORD:
         scale = np.max(np.abs(r1[n])) or 1.0
         assert np.max(np.abs(r1[n] - r2[n])) <= 1e-10 * scale, n
 
