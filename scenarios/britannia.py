@@ -429,5 +429,5 @@ SCENARIO = Scenario(
     key_numbers=key_numbers,
     options={"penetration": 40.0, "inclination_deg": 1.0, "azimuth_deg": 0.0, "K": STIFFNESS_CASES["shell"],
              "E_blow": 24e3, "k_A": 57.8e9, "alpha_deg": 1.0, "damping": True, "static_start": True},
-    default=False,
+    default=True,
 )

@@ -223,5 +223,5 @@ SCENARIO = Scenario(
     plot=plot,
     key_numbers=key_numbers,
     options={"penetration": 40.0, "E_blow": 24e3, "k_A": 57.8e9, "alpha_deg": 1.0, "monolithic": False},
-    default=True,
+    default=False,
 )

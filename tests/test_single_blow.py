@@ -82,11 +82,11 @@ def test_monolithic_twin_reproduces_the_cosimulation(cosim_run):
     assert compared > 30
 
 
-def test_cosim_run_without_arguments_runs_the_single_blow(tmp_path, capsys):
+def test_cosim_run_single_blow_writes_its_figures(tmp_path, capsys):
     out = tmp_path / "blow.npz"
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        assert main(["run", "--stop", "0.004", "-o", str(out)]) == 0
+        assert main(["run", "single_blow", "--stop", "0.004", "-o", str(out)]) == 0
     r = Result.load(out)
     assert r.metadata["system"] == "single_blow" and r.metadata["step"] == SCENARIO.step
     assert "t_ram_leaves_anvil" in capsys.readouterr().out
