@@ -331,6 +331,10 @@ def plot(result: Any, directory: Path) -> list[Path]:
         style = "-" if p == pen else ":"
         ax.axhline(v, ls=style, color="r", lw=0.8, label=f"measured peak {v:.0f} m/s2 at {p:g} m")
         ax.axhline(-v, ls=style, color="r", lw=0.8)
+    peak = float(np.max(np.abs(a - a[0]))) or 1.0
+    if peak < 0.2 * min(MEASURED_PEAK.values()):
+        # the model and the measurements differ by orders of magnitude: both on a symlog axis
+        ax.set_yscale("symlog", linthresh=peak)
     ax.set_xlabel("time [ms]")
     ax.set_ylabel("horizontal acceleration [m/s2]")
     ax.legend(fontsize=8)

@@ -294,3 +294,35 @@ def test_filter_is_the_thesis_filter():
     assert 10 ** (-1.0 / 20) - 1e-9 <= np.max(np.abs(low)) <= 1 + 1e-9
     assert np.max(np.abs(low - np.sin(2 * np.pi * 50 * t[mid]))) < 0.11
     assert np.max(np.abs(high)) < 10 ** (-75 / 20)
+
+
+# ----------------------------------------------------------------------------- the command
+def test_cosim_run_writes_the_result_figures_and_the_design_load_report(tmp_path, capsys):
+    import json
+
+    from cosim.cli import main
+    from cosim.result import Result
+
+    out = tmp_path / "b.npz"
+    assert main(["run", "scenarios.britannia:SCENARIO", "--stop", "0.003", "-o", str(out), "-p", "K=2.1e9"]) == 0
+    text = capsys.readouterr().out
+    assert "peak_sleeve_force = " in text and "N" in text and "first_lateral_period" in text
+    r = Result.load(out)
+    assert r.metadata["parameters"]["contact"]["K"] == 2.1e9
+    for name in ("britannia_acceleration.png", "britannia_pile_lateral_energy.png", "britannia_interaction_force.png"):
+        assert (tmp_path / name).stat().st_size > 20_000
+    report = json.loads((tmp_path / "britannia_design_loads.json").read_text())
+    assert report["stiffness_N_per_m"] == 2.1e9
+    assert report["values"]["peak_sleeve_force"]["unit"] == "N"
+    assert report["values"]["rule_of_thumb_force"]["value"] == pytest.approx(300.0 * report["values"]["sleeve_mass"]["value"])
+    assert "rule_of_thumb_force" in (tmp_path / "britannia_design_loads.csv").read_text()
+
+
+def test_cosim_run_without_arguments_runs_britannia(tmp_path):
+    """Needs the project installed (entry points), like every default-scenario test."""
+    from cosim.cli import main
+    from cosim.result import Result
+
+    out = tmp_path / "d.npz"
+    assert main(["run", "--stop", "0.001", "--no-plot", "-o", str(out)]) == 0
+    assert Result.load(out).metadata["system"] == "britannia"
