@@ -207,10 +207,10 @@ def _installed() -> bool:
 @pytest.mark.skipif(not _installed(), reason="pilecosim is not installed (its entry points are package metadata)")
 def test_pilecosim_registers_its_scenarios(capsys):
     eps = {ep.name: ep for ep in metadata.distribution("pilecosim").entry_points if ep.group == "cosim.scenarios"}
-    assert {"single_blow", "two_mass"} <= set(eps)
+    assert {"britannia", "single_blow", "two_mass"} <= set(eps)
     for name in eps:
         assert load_scenario(name).name == name
-    assert scenario_mod.default_scenario().name == "single_blow"
+    assert scenario_mod.default_scenario().name == "britannia"
     assert main(["list"]) == 0
     out = capsys.readouterr().out
     assert "single_blow" in out and "[default]" in out and "two_mass" in out
