@@ -38,11 +38,11 @@ import numpy as np
 
 from components.contact import Contact, pile_connections
 from components.hammer import Hammer
-from components.hammer_pile import HAMMER_TO_PILE, PILE_TO_HAMMER
 from components.pile import Pile, hammer_lateral_parameters
 from components.template import Template
 from cosim.scenario import Quantity, Scenario
 from cosim.system import System
+from scenarios.single_blow import connect_hammer_pile
 
 __all__ = ["SCENARIO", "build", "STIFFNESS_CASES", "MEASURED_PEAK", "lateral_period", "design_loads",
            "filtered", "transfer_in_period", "RULE_OF_THUMB_ACCELERATION", "energy_closure"]
@@ -94,10 +94,7 @@ def build(
     parts.update(replace or {})
     for name, comp in parts.items():
         system.add(name, comp)
-    for out, inp in HAMMER_TO_PILE:
-        system.connect(f"hammer.{out}", f"pile.{inp}")
-    for out, inp in PILE_TO_HAMMER:
-        system.connect(f"pile.{out}", f"hammer.{inp}")
+    connect_hammer_pile(system)
     for src, dst in pile_connections("pile", "contact", "template"):
         system.connect(src, dst)
     system.leave_free("contact.w_pile", "contact.v_pile_z", reason="no friction in the sleeve (friction = 0)")
@@ -132,14 +129,12 @@ def lateral_period(penetration: float = 40.0, K: float = STIFFNESS_CASES["shell"
     return 2 * np.pi / np.sqrt(w2)
 
 
-def sleeve_mass() -> float:
-    """Mass (kg) of the SP2 sleeve's rigid body in the template data file."""
-    t = Template()
-    t.setup()
+def sleeve_mass(template_file: str = "", sleeve: str = "") -> float:
+    """Mass (kg) of the coupled sleeve's rigid body in the template data file (SP2 by default)."""
     from components.template import _spec
 
-    spec = _spec(t.template_file)
-    return float(spec.body_mass(t.sleeve or spec.default_sleeve)[0])
+    spec = _spec(template_file)
+    return float(spec.body_mass(sleeve or spec.default_sleeve)[0])
 
 
 # ---------------------------------------------------------------------------- signal processing
@@ -208,7 +203,7 @@ def design_loads(result: Any) -> dict[str, Quantity]:
     M_h = np.hypot(M[:, 0], M[:, 1])
     a = sleeve_acceleration(result)
     a_f = filtered(t, a)
-    m_s = sleeve_mass()
+    m_s = sleeve_mass(str(_param(result, "template", "template_file", "")), str(_param(result, "template", "sleeve", "")))
     rule = RULE_OF_THUMB_ACCELERATION * m_s
     t_peak, dv = largest_peak_velocity_change(t, a)
     dF = (F - F[0]) @ e
@@ -263,6 +258,9 @@ def interface_mismatch(result: Any) -> dict[str, np.ndarray]:
 
 
 def key_numbers(result: Any) -> dict[str, Quantity]:
+    cached = getattr(result, "_britannia_numbers", None)  # cosim run asks twice: print, then the report file
+    if cached is not None:
+        return dict(cached)
     out = design_loads(result)
     E0 = float(result["hammer.E_ram_kin"][0])
     bal = energy_closure(result)
@@ -272,6 +270,10 @@ def key_numbers(result: Any) -> dict[str, Quantity]:
     pen = float(out["penetration"])
     K = float(out["interaction_stiffness"])
     out["first_lateral_period"] = Quantity(float(lateral_period(pen, K)[0]), "s")
+    try:
+        result._britannia_numbers = dict(out)
+    except AttributeError:  # a result type without instance attributes: recomputed next time
+        pass
     return out
 
 

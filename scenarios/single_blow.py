@@ -39,6 +39,14 @@ from cosim.system import System
 BAND_HZ = (700.0, 3000.0)
 
 
+def connect_hammer_pile(system: System, hammer: str = "hammer", pile: str = "pile") -> None:
+    """Wire a hammer to a pile: F_head, Q_head_x/y down, w_head, v_head back."""
+    for out, inp in HAMMER_TO_PILE:
+        system.connect(f"{hammer}.{out}", f"{pile}.{inp}")
+    for out, inp in PILE_TO_HAMMER:
+        system.connect(f"{pile}.{out}", f"{hammer}.{inp}")
+
+
 def build(
     penetration: float = 40.0,
     E_blow: float = 24e3,
@@ -56,10 +64,7 @@ def build(
         return system
     system.add("pile", pile)
     system.add("hammer", hammer)
-    for out, inp in HAMMER_TO_PILE:
-        system.connect(f"hammer.{out}", f"pile.{inp}")
-    for out, inp in PILE_TO_HAMMER:
-        system.connect(f"pile.{out}", f"hammer.{inp}")
+    connect_hammer_pile(system)
     system.leave_free("pile.q_sleeve_x", "pile.q_sleeve_y", reason=free)
     return system
 

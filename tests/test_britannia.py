@@ -12,11 +12,11 @@ from scipy import integrate
 
 from components.contact import Contact
 from components.hammer import Hammer
-from components.hammer_pile import HAMMER_TO_PILE, PILE_TO_HAMMER
 from components.pile import Pile, hammer_lateral_parameters
 from components.template import Template
 from cosim.system import System
 from scenarios import britannia as B
+from scenarios.single_blow import connect_hammer_pile
 from structural.integrators import CentralDifference
 from structural.soil import SoilProfile
 
@@ -182,10 +182,7 @@ def _hammer_pile(pile: Pile, hammer: Hammer) -> System:
     s = System("twin")
     s.add("pile", pile)
     s.add("hammer", hammer)
-    for out, inp in HAMMER_TO_PILE:
-        s.connect(f"hammer.{out}", f"pile.{inp}")
-    for out, inp in PILE_TO_HAMMER:
-        s.connect(f"pile.{out}", f"hammer.{inp}")
+    connect_hammer_pile(s)
     return s
 
 
