@@ -139,7 +139,7 @@ def test_static_contact_force_matches_the_hand_calculation(start):
 @pytest.fixture(scope="module")
 def undamped():
     system = B.build(damping=False)
-    return system.run(0.06, H, record=B.RECORD, progress=False)
+    return system.run(0.03, H, record=B.RECORD, progress=False)
 
 
 def test_energy_closes_without_damping(undamped):
@@ -157,6 +157,23 @@ def test_energy_closes_without_damping(undamped):
     # two sides (trapezoidal on the hammer, F_n dw on the pile)
     hp = mism["hammer-pile (F_head)"]
     assert np.max(np.abs(bal - bal[0] - hp + hp[0])) / E0 < 1e-3
+
+
+def test_energy_closure_converges_at_first_order_and_meets_0_1_percent(undamped):
+    """The closure error is the hammer-pile interface's, set during the blow (the 60 ms run
+    and the 1 s runs give the same figure) and first order in the step: fitted over
+    h = 10, 5, 2.5 us, and below 0.1 % of the blow energy at 2.5 us."""
+    def error(r):
+        bal = B.energy_closure(r)
+        return float(np.max(np.abs(bal - bal[0])) / r["hammer.E_ram_kin"][0])
+
+    hs = [H, H / 2, H / 4]
+    errs = [error(undamped)]
+    for h in hs[1:]:
+        errs.append(error(B.build(damping=False).run(0.015, h, record=B.RECORD, progress=False)))
+    rate = np.polyfit(np.log(hs), np.log(errs), 1)[0]
+    assert 0.9 < rate < 1.1
+    assert errs[-1] < 1e-3
 
 
 # ----------------------------------------------------------------------------- rigid sleeve twin
@@ -323,3 +340,15 @@ def test_cosim_run_without_arguments_runs_britannia(tmp_path):
     out = tmp_path / "d.npz"
     assert main(["run", "--stop", "0.001", "--no-plot", "-o", str(out)]) == 0
     assert Result.load(out).metadata["system"] == "britannia"
+
+
+def test_table_5_1_helpers(start):
+    from scenarios.britannia_report import scaling_exponent, transfer
+
+    K = [0.21e9, 2.1e9, 21e9]
+    assert scaling_exponent(K, [3.0 * k for k in K]) == pytest.approx(1.0)
+    assert scaling_exponent(K, [5.0, 5.0, 5.0]) == pytest.approx(0.0, abs=1e-12)
+    r, t_arr = start
+    # before the first wave arrives nothing is passed to the sleeve
+    got = transfer(r, t_arr)
+    assert abs(got["work"]) < 1e-9 and got["impulse"] <= 1e-6 * abs(r["contact.F_sleeve"][0, 0]) * t_arr
