@@ -362,7 +362,7 @@ def plot(result: Any, directory: Path) -> list[Path]:
     ax.set_ylabel("energy [J]")
     ax.legend()
     ax.grid(True, alpha=0.3)
-    for y, name in ((Ek + Es, "total"), (Ek, "kinetic"), (Es, "strain")):
+    for y, name in ((Ek + Es, "total"), (Es, "strain"), (Ek, "kinetic")):  # colours as above
         f, amp = spectrum(t, y - y.mean())
         bx.loglog(f[1:], amp[1:], label=name)
     bx.set_xlabel("frequency [Hz]")
