@@ -248,10 +248,29 @@ def native_short():
 FMU_RECORD = ["contact.F_sleeve", "template.u_sleeve", "template.a_accel", "pile.u_sleeve_x", "hammer.F_head", "pile.w_head"]
 
 
-# The pile and template FMUs are left out: an FMU does not re-settle when its inputs change
-# after initialise() (exitInitializationMode), so it cannot take part in the coupled static
-# start (docs/britannia.md); the hammer's and the contact's static states do not need it.
-@pytest.mark.parametrize("name", ["hammer", "contact"])
+def _settling_fmu(path):
+    """An FMUComponent taking part in the coupled static start.  The exported slave
+    re-settles (``initialise()`` under the current inputs) on the next read while it has
+    not stepped, but the host caches state outputs between steps; dropping that cache is
+    all a ``static_solve`` needs.  Stands in for ``FMUComponent.static_solve`` (cosim/fmi),
+    which does not exist yet: without it the pile's and the template's FMUs keep the state
+    of their first initialisation and the swapped run starts elsewhere."""
+    from cosim.fmu import FMUComponent
+
+    class SettlingFMU(FMUComponent):
+        def static_solve(self) -> None:
+            self._step_gen += 1
+
+    return SettlingFMU(path)
+
+
+#: the accelerometers read the static equilibrium's round-off, ~1e-10 m/s2, which differs
+#: between a native static_solve and a settled FMU: judged absolutely, 1e-9 m/s2 (1e-9 of
+#: the 1.2 m/s2 the blow gives, six orders below the 1e-3 m/s2 of "at rest")
+ATOL = {"template.a_accel": 1e-9}
+
+
+@pytest.mark.parametrize("name", ["hammer", "contact", "pile", "template"])
 def test_swapping_a_component_for_its_fmu_changes_nothing(native_short, name, tmp_path):
     from cosim import export_fmu
     from cosim.fmu import FMUComponent
@@ -259,12 +278,11 @@ def test_swapping_a_component_for_its_fmu_changes_nothing(native_short, name, tm
     system, r1 = native_short
     c = system[name]
     fmu = export_fmu(type(c)(**c.parameters), tmp_path / f"{name}.fmu", 2)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # FMI variables that are no ports (none here) are named in a warning
-        r2 = B.build(replace={name: FMUComponent(fmu)}).run(0.006, H, record=FMU_RECORD, progress=False)
+    comp = FMUComponent(fmu) if name in ("hammer", "contact") else _settling_fmu(fmu)
+    r2 = B.build(replace={name: comp}).run(0.006, H, record=FMU_RECORD, progress=False)
+    assert r2.metadata["static_initialisation"]["iterations"] <= 3
     for n in FMU_RECORD:
-        scale = np.max(np.abs(r1[n])) or 1.0
-        assert np.max(np.abs(r1[n] - r2[n])) <= 1e-10 * scale, n
+        assert np.max(np.abs(r1[n] - r2[n])) <= 1e-10 * float(np.max(np.abs(r1[n]))) + ATOL.get(n, 0.0), n
 
 
 # ----------------------------------------------------------------------------- cases
