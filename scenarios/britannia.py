@@ -29,6 +29,7 @@ dashpots; the template is undamped by default) and ``static_start``.
 from __future__ import annotations
 
 import csv
+import functools
 import json
 import math
 from pathlib import Path
@@ -62,7 +63,13 @@ FILTER = {"passband_hz": 200.0, "stopband_hz": 300.0, "ripple_db": 0.5, "attenua
 
 def self_weight_sleeve_position(template: Template) -> np.ndarray:
     """Sleeve displacement and rotation (6,) of ``template`` under its self-weight alone."""
-    probe = Template(**template.parameters)
+    return _self_weight(tuple(sorted(template.parameters.items()))).copy()
+
+
+@functools.lru_cache(maxsize=8)
+def _self_weight(parameters: tuple[tuple[str, Any], ...]) -> np.ndarray:
+    # cached per parameter set: a template set-up costs about a second, and every build asks
+    probe = Template(**dict(parameters))
     probe.setup()
     probe.model.initialise(None)
     return np.asarray(probe.model.sleeve_displacement()[0], float)

@@ -296,7 +296,7 @@ def test_every_case_runs_cleanly(case):
     system = B.build(**case)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        r = system.run(2e-3, H, record=B.RECORD, progress=False)
+        r = system.run(1e-3, H, record=B.RECORD, progress=False)
     assert r.status == "completed"
     F = r["contact.F_sleeve"]
     assert np.all(np.isfinite(F))
