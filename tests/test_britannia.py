@@ -191,6 +191,8 @@ class SpringPile(Pile):
 
         m.K_lat = (m.K_lat + sp.csr_matrix(extra)).tocsr()
         m.lateral = CentralDifference(m.M_lat, m.K_lat, m.c_lat, shape=(n, 2), energies=m.energies)
+        # the sleeve block widens the band beyond the compiled kernel's: the model steps on numpy
+        m.kernel = m.axial.kernel and m.lateral.kernel
         m.reset()
         self._publish()
 
@@ -249,19 +251,11 @@ FMU_RECORD = ["contact.F_sleeve", "template.u_sleeve", "template.a_accel", "pile
 
 
 def _settling_fmu(path):
-    """An FMUComponent taking part in the coupled static start.  The exported slave
-    re-settles (``initialise()`` under the current inputs) on the next read while it has
-    not stepped, but the host caches state outputs between steps; dropping that cache is
-    all a ``static_solve`` needs.  Stands in for ``FMUComponent.static_solve`` (cosim/fmi),
-    which does not exist yet: without it the pile's and the template's FMUs keep the state
-    of their first initialisation and the swapped run starts elsewhere."""
+    """The FMU of a component; it takes part in the coupled static start through
+    ``FMUComponent.static_solve`` (the exported slave re-settles under changed inputs)."""
     from cosim.fmu import FMUComponent
 
-    class SettlingFMU(FMUComponent):
-        def static_solve(self) -> None:
-            self._step_gen += 1
-
-    return SettlingFMU(path)
+    return FMUComponent(path)
 
 
 #: the accelerometers read the static equilibrium's round-off, ~1e-10 m/s2, which differs

@@ -524,6 +524,15 @@ class FMUComponent(Component):
         self._step_gen += 1
         self._initialised = True
 
+    def static_solve(self) -> None:
+        """Take part in the coupled static initialisation: the outputs are read afresh.
+
+        An FMU exported by pilecosim re-settles under its current inputs whenever they
+        change before its first step, so the next read gives its static state for them;
+        any other FMU's outputs stay those of its initialisation (it keeps its start).
+        """
+        self._step_gen += 1
+
     def do_step(self, t: float, h: float) -> None:
         self._step_gen += 1
         assert self._step is not None, "do_step before setup"
