@@ -222,8 +222,9 @@ def cmd_run(args: argparse.Namespace) -> int:
                   file=sys.stderr)
             return 2
         else:
-            for path in paths:
-                print(f"    plot: {path}")
+            for path in paths:  # figures, and any report files the scenario writes beside them
+                kind = "plot" if Path(path).suffix.lower() in (".png", ".pdf", ".svg") else "file"
+                print(f"    {kind}: {path}")
     return status
 
 
