@@ -98,3 +98,23 @@ def test_bad_start_attribute_and_missing_file_are_parameter_errors(fmus, tmp_pat
         FMUComponent(broken)
     with pytest.raises(ParameterError, match="no FMU file"):
         FMUComponent(tmp_path / "nowhere.fmu")
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_fmu_whose_guid_does_not_match_its_code_is_refused(fmus, tmp_path, version):
+    """An exported FMU records the token it was built with; an edited description is refused
+    before anything runs, naming both tokens (it used to run)."""
+    import re
+
+    attr = "guid" if version == 2 else "instantiationToken"
+
+    def edit(xml: str) -> str:
+        return re.sub(rf'{attr}="[^"]*"', f'{attr}="{{00000000-0000-0000-0000-000000000000}}"', xml, count=1)
+
+    swapped = _without(fmus[version], tmp_path / f"swapped{version}.fmu", lambda n: False, edit=edit)
+    comp = FMUComponent(swapped)
+    with pytest.raises(ParameterError, match=rf"{attr} '\{{00000000-0000-0000-0000-000000000000\}}' does not match"):
+        comp.setup(0.0)
+    intact = FMUComponent(fmus[version])
+    intact.setup(0.0)  # the untouched FMU still loads
+    intact.terminate()

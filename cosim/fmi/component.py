@@ -502,6 +502,15 @@ class FMUComponent(Component):
             tool = ET.parse(root / "modelDescription.xml").getroot().get("generationTool", "")
         except (OSError, ET.ParseError):
             tool = ""
+        recorded = root / "resources" / "cosim_token.txt"  # written by cosim.fmi.export
+        if recorded.is_file():
+            built_with = recorded.read_text().strip()
+            if built_with != md.token:
+                kind = "guid" if self.fmi_major == 2 else "instantiationToken"
+                raise ParameterError(
+                    f"{self._who()}: the modelDescription's {kind} {md.token!r} does not match the one its code was "
+                    f"built with ({built_with!r}, resources/cosim_token.txt): the description was edited or "
+                    "belongs to another FMU; export it again")
         if tool.lower().startswith("pythonfmu"):
             listing = root / "resources" / "slavemodule.txt"
             if not listing.is_file():
