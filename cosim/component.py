@@ -53,7 +53,7 @@ from typing import Any, ClassVar, TypeVar
 import attrs
 import numpy as np
 
-from .ports import PORT_KEY, Causality, Port, VarType
+from .ports import PORT_KEY, Causality, Port, VarType, coerce
 
 __all__ = ["Component", "component"]
 
@@ -186,6 +186,18 @@ class Component:
                     getattr(self, _n)[...] = arr
 
                 setters.append(set_array)
+            elif port.type is VarType.BOOLEAN:  # the parameters' rule: never bool() of anything
+                def set_bool(v: Any, _n: str = name) -> None:
+                    if v is True or v is False:
+                        setattr(self, _n, v)
+                        return
+                    try:
+                        setattr(self, _n, coerce(v, VarType.BOOLEAN))
+                    except Exception:  # the rule's own failure, not a ValueError
+                        raise ValueError(f"{self._label()}.{_n} = {v!r}: expected a Boolean (True/False, 0/1, "
+                                         "or one of true/false/yes/no)") from None
+
+                setters.append(set_bool)
             else:
                 conv = port.type.python_type
                 setters.append(lambda v, _n=name, _c=conv: setattr(self, _n, _c(v)))

@@ -11,7 +11,7 @@ import numpy as np
 __all__ = ["run_metadata", "versions", "jsonable"]
 
 #: distributions whose versions every result records (the framework's own stack)
-PACKAGES = ("pilecosim", "numpy", "scipy", "fmpy", "networkx", "attrs", "pythonfmu", "pythonfmu3")
+PACKAGES = ("pilecosim", "numpy", "scipy", "fmpy", "networkx", "attrs", "pythonfmu", "pythonfmu3", "h5py", "numba")
 
 
 def versions() -> dict[str, str]:

@@ -289,3 +289,22 @@ def test_cli_unexpected_error_is_one_line(tmp_path, capsys, monkeypatch):
     assert main(["list"]) == 1
     err = capsys.readouterr().err
     assert err.strip() == "cosim: list failed: RuntimeError: disk on fire (COSIM_DEBUG=1 shows the traceback)"
+
+
+def test_boolean_inputs_follow_the_parameters_rule():
+    """Setting a Boolean input takes the rule of Boolean parameters, never bool() of anything."""
+    from cosim import Component, component, input_port
+
+    @component
+    class Switch(Component):
+        on: bool = input_port(False)
+
+    s = Switch()
+    s.set("on", "false")
+    assert s.on is False
+    s.set("on", "YES")
+    assert s.on is True
+    s.set("on", 0)
+    assert s.on is False
+    with pytest.raises(ValueError, match=r"on = 'maybe': expected a Boolean"):
+        s.set("on", "maybe")
