@@ -243,8 +243,16 @@ def test_rigid_sleeve_contact_equals_a_pile_with_the_spring_built_in():
 # ----------------------------------------------------------------------------- FMU swap
 @pytest.fixture(scope="module")
 def native_short():
-    system = B.build()
+    system = _tight(B.build())
     return system, system.run(0.006, H, record=FMU_RECORD, progress=False)
+
+
+def _tight(system):
+    """The static start converged to 1e-12 instead of the scenario's 1e-10 (which is set by
+    the stiffest case's round-off): native and FMU runs then start within round-off of each
+    other, not merely within the scenario's tolerance, so a 1e-10 comparison is meaningful."""
+    system.initialise_statically(method="newton", tol=1e-12, atol=1e-12)
+    return system
 
 
 FMU_RECORD = ["contact.F_sleeve", "template.u_sleeve", "template.a_accel", "pile.u_sleeve_x", "hammer.F_head", "pile.w_head"]
@@ -273,8 +281,8 @@ def test_swapping_a_component_for_its_fmu_changes_nothing(native_short, name, tm
     c = system[name]
     fmu = export_fmu(type(c)(**c.parameters), tmp_path / f"{name}.fmu", 2)
     comp = FMUComponent(fmu) if name in ("hammer", "contact") else _settling_fmu(fmu)
-    r2 = B.build(replace={name: comp}).run(0.006, H, record=FMU_RECORD, progress=False)
-    assert r2.metadata["static_initialisation"]["iterations"] <= 3
+    r2 = _tight(B.build(replace={name: comp})).run(0.006, H, record=FMU_RECORD, progress=False)
+    assert r2.metadata["static_initialisation"]["iterations"] <= r1.metadata["static_initialisation"]["iterations"] + 2
     for n in FMU_RECORD:
         assert np.max(np.abs(r1[n] - r2[n])) <= 1e-10 * float(np.max(np.abs(r1[n]))) + ATOL.get(n, 0.0), n
 
