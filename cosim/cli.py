@@ -299,6 +299,8 @@ def build_parser() -> argparse.ArgumentParser:
     from .fmi.ssp import register as register_ssp
 
     register_ssp(sub)
+    from .sweep import register as register_sweep
+    register_sweep(sub)
     add_plugin_commands(sub)
     return ap
 
