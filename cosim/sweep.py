@@ -39,6 +39,7 @@ from __future__ import annotations
 
 import csv
 import datetime as _dt
+import difflib
 import hashlib
 import itertools
 import json
@@ -60,6 +61,7 @@ import attrs
 from .errors import ParameterError
 from .observers import Observer, RunInfo, progress_wanted
 from .scenario import Quantity, Scenario, load_scenario
+from .values import parse_value, record_patterns
 
 __all__ = ["sweep", "SweepSummary", "Case", "expand_cases", "read_cases_csv", "run_case", "plot_summary",
            "register", "DONE_STATUSES"]
@@ -92,12 +94,6 @@ def split_unit(name: str) -> tuple[str, str | None]:
     return name.strip(), None
 
 
-def _value(text: str) -> Any:
-    from .cli import _value as parse  # one parser for every command-line value
-
-    return parse(text.strip())
-
-
 def read_cases_csv(path: str | Path) -> tuple[list[dict[str, Any]], dict[str, str]]:
     """The cases of a CSV file: a header of parameter names (optionally ``name [unit]``),
     then one row per case; values are Python literals (``2.1e9``, ``True``, ``'soft'``) or
@@ -121,7 +117,7 @@ def read_cases_csv(path: str | Path) -> tuple[list[dict[str, Any]], dict[str, st
         if len(row) != len(names):
             raise ParameterError(f"sweep: case file {str(path)!r}, case row {line}: {len(row)} values for "
                                  f"{len(names)} columns ({', '.join(names)})")
-        cases.append({n: _value(v) for n, v in zip(names, row)})
+        cases.append({n: parse_value(v) for n, v in zip(names, row)})
     return cases, units
 
 
@@ -475,21 +471,12 @@ def _check_cases(scenario: Scenario, cases: Sequence[Mapping[str, Any]], names: 
     (scenario options) the scenario's ``option_units`` if it declares them, else the one
     component parameter of the same name (an option passed through to a component).
     """
-    problems = []
-    options = [n for n in names if "." not in n]
-    for n in options:
-        if n not in scenario.options:
-            import difflib
-
-            close = difflib.get_close_matches(n, list(scenario.options), n=2)
-            problems.append(f"{n!r} is not an option of scenario {scenario.name!r}"
-                            + (f" (did you mean {' or '.join(close)}?)" if close else "")
-                            + f"; options: {', '.join(scenario.options) or 'none'}; component parameters are comp.param")
     try:
         system = scenario.make()
     except Exception as exc:
         raise ParameterError(f"sweep: scenario {scenario.name!r} cannot be built with its defaults: "
                              f"{type(exc).__name__}: {exc}") from exc
+    problems = []
     units = dict(given)
     from .ports import Causality
 
@@ -505,7 +492,12 @@ def _check_cases(scenario: Scenario, cases: Sequence[Mapping[str, Any]], names: 
                 problems.append(f"{n!r}: {comp} has no parameter {pname!r}; parameters: {', '.join(params)}")
                 continue
             units.setdefault(n, port.unit)
-        elif n in scenario.options and n not in units:
+        elif n not in scenario.options:
+            close = difflib.get_close_matches(n, list(scenario.options), n=2)
+            problems.append(f"{n!r} is not an option of scenario {scenario.name!r}"
+                            + (f" (did you mean {' or '.join(close)}?)" if close else "")
+                            + f"; options: {', '.join(scenario.options) or 'none'}; component parameters are comp.param")
+        elif n not in units:
             declared = getattr(scenario, "option_units", None) or {}
             if n in declared:
                 units[n] = declared[n]
@@ -724,7 +716,7 @@ def parse_param_lists(items: Sequence[str]) -> dict[str, list[Any]]:
             raise ParameterError(f"sweep: -p {item!r}: write name=v1,v2,... (comp.param for a component "
                                  "parameter, option for a scenario option)")
         name, _, raw = item.partition("=")
-        values = [_value(v) for v in raw.split(",") if v.strip()]
+        values = [parse_value(v) for v in raw.split(",") if v.strip()]
         if not name.strip() or not values:
             raise ParameterError(f"sweep: -p {item!r}: give a name and at least one value, e.g. spring.k=50,100")
         if name.strip() in out:
@@ -739,11 +731,7 @@ def cmd_sweep(args: Any) -> int:
               file=sys.stderr)
         return 2
     parameters: Any = args.csv if args.csv else parse_param_lists(args.param)
-    record = None
-    if args.record:
-        from .cli import _record_patterns
-
-        record = _record_patterns(args.record)
+    record = record_patterns(args.record) if args.record else None
     scenario = load_scenario(args.scenario)
     out = Path(args.output) if args.output else Path("out") / f"sweep_{scenario.name}"
     where = ("serially in this process" if args.serial else f"on the Dask cluster at {args.scheduler}"

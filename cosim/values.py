@@ -1,0 +1,31 @@
+"""Values as written on a command line or in a CSV cell, read into Python values.
+
+``2.1e9`` -> float, ``40`` -> int, ``'soft'`` / ``(1, 2)`` -> as Python reads them,
+``true`` / ``False`` -> bool (as shells and TOML write them, not only Python), anything
+else -> the text itself.
+"""
+
+from __future__ import annotations
+
+import ast
+from collections.abc import Sequence
+from typing import Any
+
+__all__ = ["parse_value", "record_patterns"]
+
+
+def parse_value(text: str) -> Any:
+    """``text`` as a Python literal, a bool, or else the (stripped) text."""
+    text = text.strip()
+    if text.lower() in ("true", "false"):
+        return text.lower() == "true"
+    try:
+        return ast.literal_eval(text)
+    except (ValueError, SyntaxError):
+        return text
+
+
+def record_patterns(items: Sequence[str]) -> list[str]:
+    """``--record`` values: glob patterns, comma-separated or repeated; ``all``: every port."""
+    patterns = [p.strip() for item in items for p in item.split(",") if p.strip()]
+    return ["*"] if "all" in patterns else patterns

@@ -1,0 +1,62 @@
+"""Sweeps on a Dask LocalCluster (2 worker processes, started once for the module) give
+exactly what the serial sweep gives; a failing case, even one that kills its worker, is
+reported and the others complete."""
+
+from __future__ import annotations
+
+import json
+import logging
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+distributed = pytest.importorskip("distributed")
+
+from cosim.result import Result  # noqa: E402
+from cosim.sweep import sweep  # noqa: E402
+from scenarios.two_mass import SCENARIO as TWO_MASS  # noqa: E402
+from sweep_parts import DISARM  # noqa: E402
+from sweep_parts import SCENARIO as FAULTY  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def cluster():
+    os.environ.pop(DISARM, None)  # the workers inherit this environment: faults armed
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+                                  silence_logs=logging.CRITICAL) as c:
+        yield c
+
+
+def test_two_workers_give_results_identical_to_serial_runs(cluster, tmp_path):
+    grid = {"spring.k": [50.0, 100.0, 200.0, 1e7], "m_b": [1.0, 2.0]}  # k = 1e7 diverges: two failed cases
+    on_dask = sweep(TWO_MASS, grid, scheduler=cluster.scheduler_address, out_dir=tmp_path / "dask", progress=False)
+    serial = sweep(TWO_MASS, grid, serial=True, out_dir=tmp_path / "serial", progress=False, plot=False)
+    assert [r["status"] for r in on_dask] == [r["status"] for r in serial] == ["completed"] * 6 + ["failed"] * 2
+    pids = set()
+    for a, b in zip(on_dask, serial):
+        assert a["key"] == b["key"] and a["error"] == b["error"] and a["max_error_x_a"] == b["max_error_x_a"]
+        ra, rb = Result.load(a["result"]), Result.load(b["result"])
+        assert list(ra) == list(rb) and len(ra.time) == len(rb.time)
+        for name in ra:
+            np.testing.assert_array_equal(ra[name], rb[name], err_msg=name)
+        assert ra.metadata["sweep_case"]["parameters"] == rb.metadata["sweep_case"]["parameters"]
+        pids.add(_manifest(a)["pid"])
+    assert os.getpid() not in pids  # the cases ran in the worker processes
+    assert (tmp_path / "dask" / "summary.png").exists()
+
+
+def _manifest(row):
+    return json.loads(Path(row["result"]).with_suffix(".json").read_text())
+
+
+def test_failing_and_worker_killing_cases_do_not_stop_the_others(cluster, tmp_path):
+    cases = [{"fault.fail_at": n, "fault.mode": mode} for n, mode in
+             [(-1, "error"), (25, "error"), (-2, "error"), (25, "exit"), (-3, "error")]]
+    summary = sweep(FAULTY, cases, scheduler=cluster.scheduler_address, out_dir=tmp_path, progress=False)
+    assert [r["status"] for r in summary] == ["completed", "failed", "completed", "failed", "completed"]
+    assert "RuntimeError: fault injected at step 25" in summary[1]["error"]
+    assert "KilledWorker" in summary[3]["error"] and summary[3]["result"] is None
+    assert _manifest(summary[1])["status"] == "failed"
+    assert json.loads((tmp_path / "cases" / f"{summary[3]['key']}.json").read_text())["status"] == "failed"
