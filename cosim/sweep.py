@@ -252,6 +252,9 @@ def run_case(scenario: Scenario, parameters: Mapping[str, Any], key: str, cases_
             if result is not None and _is_done(manifest["status"]) and scenario.key_numbers is not None:
                 try:
                     numbers = scenario.key_numbers(result)
+                except KeyboardInterrupt:
+                    manifest["status"], manifest["error"] = "interrupted", "interrupted while forming the key numbers"
+                    raise
                 except Exception as exc:  # the run stands; its numbers could not be formed
                     manifest["key_numbers_error"] = f"{type(exc).__name__}: {exc}"
                 else:
@@ -617,13 +620,16 @@ def sweep(
         if not todo:
             pass
         elif serial:
-            for case in todo:
-                extra = observers(case) if observers is not None else ()
-                m = run_case(scenario, case.parameters, case.key, cases_dir, observers=extra, **run_args)
-                done(case, m)
-                if m["status"] == "interrupted":  # Ctrl-C in this process: stop the sweep
-                    interrupted = True
-                    break
+            try:
+                for case in todo:
+                    extra = observers(case) if observers is not None else ()
+                    m = run_case(scenario, case.parameters, case.key, cases_dir, observers=extra, **run_args)
+                    done(case, m)
+                    if m["status"] == "interrupted":  # Ctrl-C in this process: stop the sweep
+                        interrupted = True
+                        break
+            except KeyboardInterrupt:  # between two cases: the summary is still written
+                interrupted = True
         else:
             interrupted = _run_dask(scenario, todo, cases_dir, run_args, workers, scheduler, observers, done)
     finally:
