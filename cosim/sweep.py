@@ -686,6 +686,7 @@ def _run_dask(scenario: Scenario, todo: Sequence[Case], cases_dir: Path, run_arg
     else:
         client = Client(getattr(scheduler, "scheduler_address", scheduler))
     futures: dict[Any, Case] = {}
+    pending: set[Any] = set()
     try:
         token = uuid.uuid4().hex[:8]  # a re-run never meets a finished task of the same name
         for case in todo:
@@ -693,7 +694,7 @@ def _run_dask(scenario: Scenario, todo: Sequence[Case], cases_dir: Path, run_arg
             fut = client.submit(run_case, scenario, dict(case.parameters), case.key, str(cases_dir),
                                 observers=extra, key=f"cosim-case-{case.index}-{case.key}-{token}", **run_args)
             futures[fut] = case
-        pending = set(futures)
+            pending.add(fut)
         for fut in as_completed(futures):
             case = futures[fut]
             pending.discard(fut)

@@ -166,9 +166,10 @@ def test_sweep_resumes_after_its_process_was_killed(tmp_path, monkeypatch):
 
 def test_cli_sweep_runs_serially_and_reports(tmp_path, capsys):
     code = main(["sweep", "scenarios.two_mass:SCENARIO", "-p", "spring.k=50,100", "--stop", "0.2", "--serial",
-                 "-o", str(tmp_path), "--no-progress"])
-    out = capsys.readouterr().out
+                 "-o", str(tmp_path), "--progress"])
+    out, err = capsys.readouterr()
     assert code == 0, out
+    assert "sweep two_mass: 100%" in err and "2/2" in err  # the bar over cases
     assert "2 of 2 cases completed" in out and "50 N/m" in out
     assert (tmp_path / "summary.csv").exists() and (tmp_path / "summary.png").exists()
     code = main(["sweep", "scenarios.two_mass:SCENARIO", "-p", "spring.k=50,100", "--stop", "0.2", "--serial",
