@@ -664,6 +664,10 @@ def _summary(scenario: str, cases: Sequence[Case], manifests: Mapping[int, dict[
     return SweepSummary(scenario, rows, names, key_numbers, all_units, out, interrupted)
 
 
+#: seconds a Dask sweep waits with no worker in its cluster before it records the cases left as failed
+NO_WORKERS_TIMEOUT = 60.0
+
+
 def _run_dask(scenario: Scenario, todo: Sequence[Case], cases_dir: Path, run_args: dict[str, Any],
               workers: int | None, scheduler: Any, observers: Any, done: Callable[[Case, dict[str, Any]], None]) -> bool:
     """Run ``todo`` on Dask; return True if interrupted (Ctrl-C) before every case ended."""
@@ -678,13 +682,20 @@ def _run_dask(scenario: Scenario, todo: Sequence[Case], cases_dir: Path, run_arg
     own_client = True
     if scheduler is None:
         n = workers or max(1, min(os.cpu_count() or 1, len(todo)))
-        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
-                               silence_logs=logging.ERROR)
+        with warnings.catch_warnings():  # its HTTP port taken by another cluster: it picks another
+            warnings.filterwarnings("ignore", r"Port \d+ is already in use", UserWarning)
+            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+                                   silence_logs=logging.ERROR)
         client = Client(cluster)
     elif isinstance(scheduler, Client):
         client, own_client = scheduler, False
     else:
-        client = Client(getattr(scheduler, "scheduler_address", scheduler))
+        address = getattr(scheduler, "scheduler_address", scheduler)
+        try:
+            client = Client(address, timeout=30)
+        except (OSError, TimeoutError) as exc:
+            raise ParameterError(f"sweep: cannot reach the Dask scheduler at {address!r}: {exc}; start one "
+                                 "(`dask scheduler`) or run on a local cluster (workers=N)") from exc
     futures: dict[Any, Case] = {}
     pending: set[Any] = set()
     try:
@@ -695,7 +706,8 @@ def _run_dask(scenario: Scenario, todo: Sequence[Case], cases_dir: Path, run_arg
                                 observers=extra, key=f"cosim-case-{case.index}-{case.key}-{token}", **run_args)
             futures[fut] = case
             pending.add(fut)
-        for fut in as_completed(futures):
+
+        def settle(fut: Any) -> None:
             case = futures[fut]
             pending.discard(fut)
             try:
@@ -703,6 +715,33 @@ def _run_dask(scenario: Scenario, todo: Sequence[Case], cases_dir: Path, run_arg
             except Exception as exc:  # the worker died or was lost: the case failed, the others go on
                 manifest = _lost_case(case, cases_dir, scenario.name, exc)
             done(case, manifest)
+
+        finished = as_completed(futures)
+        idle_since: float | None = None
+        checked = time.monotonic()
+        while pending:
+            batch = finished.next_batch(block=False)
+            for fut in batch:
+                settle(fut)
+            if batch:
+                idle_since = None
+                continue
+            time.sleep(0.05)
+            if time.monotonic() - checked < 1.0:
+                continue
+            checked = time.monotonic()
+            # a cluster without workers would keep the cases waiting for ever: give up after a while
+            if client.scheduler_info().get("workers"):
+                idle_since = None
+            elif idle_since is None:
+                idle_since = time.monotonic()
+            elif time.monotonic() - idle_since > NO_WORKERS_TIMEOUT:
+                lost = RuntimeError(f"no Dask worker for {NO_WORKERS_TIMEOUT:g} s: the cluster lost every worker "
+                                    "(see its logs); the case was not run")
+                client.cancel(list(pending))
+                for fut in list(pending):
+                    pending.discard(fut)
+                    done(futures[fut], _lost_case(futures[fut], cases_dir, scenario.name, lost))
         return False
     except KeyboardInterrupt:
         client.cancel(list(pending))

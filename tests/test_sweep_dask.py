@@ -7,12 +7,16 @@ from __future__ import annotations
 import json
 import logging
 import os
+import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 distributed = pytest.importorskip("distributed")
+ROOT = Path(__file__).resolve().parents[1]
+# a second cluster (or another program) on the HTTP port: the scheduler takes another port
+pytestmark = pytest.mark.filterwarnings(r"ignore:Port \d+ is already in use")
 
 from cosim.result import Result  # noqa: E402
 from cosim.sweep import sweep  # noqa: E402
@@ -24,9 +28,17 @@ from sweep_parts import SCENARIO as FAULTY  # noqa: E402
 @pytest.fixture(scope="module")
 def cluster():
     os.environ.pop(DISARM, None)  # the workers inherit this environment: faults armed
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
-                                  silence_logs=logging.CRITICAL) as c:
-        yield c
+    # the workers start with this process's sys.path; FMU tests earlier in the session leave the
+    # resources/ folders of unpacked FMUs on it, each with its own bundled copy of cosim: a worker
+    # would import that copy instead of this checkout's and die
+    saved = list(sys.path)
+    sys.path[:] = [p for p in sys.path if not (Path(p, "cosim").is_dir() and Path(p).resolve() != ROOT)]
+    try:
+        with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+                                      silence_logs=logging.CRITICAL) as c:
+            yield c
+    finally:
+        sys.path[:] = saved
 
 
 def test_two_workers_give_results_identical_to_serial_runs(cluster, tmp_path):
@@ -60,3 +72,20 @@ def test_failing_and_worker_killing_cases_do_not_stop_the_others(cluster, tmp_pa
     assert "KilledWorker" in summary[3]["error"] and summary[3]["result"] is None
     assert _manifest(summary[1])["status"] == "failed"
     assert json.loads((tmp_path / "cases" / f"{summary[3]['key']}.json").read_text())["status"] == "failed"
+
+
+def test_a_cluster_without_workers_fails_the_cases_instead_of_waiting_for_ever(tmp_path, monkeypatch):
+    import cosim.sweep
+
+    monkeypatch.setattr(cosim.sweep, "NO_WORKERS_TIMEOUT", 1.0)
+    with distributed.LocalCluster(n_workers=0, processes=True, dashboard_address=None,
+                                  silence_logs=logging.CRITICAL) as empty:
+        summary = sweep(TWO_MASS, {"spring.k": [50.0, 100.0]}, scheduler=empty.scheduler_address,
+                        out_dir=tmp_path, progress=False)
+    assert [r["status"] for r in summary] == ["failed", "failed"]
+    assert "no Dask worker for 1 s" in summary[0]["error"]
+    assert _manifest_of(tmp_path, summary[1])["status"] == "failed"
+
+
+def _manifest_of(out, row):
+    return json.loads((out / "cases" / f"{row['key']}.json").read_text())
