@@ -14,9 +14,10 @@ one thread each), on any running Dask cluster by its scheduler address
 
 Files, under ``out_dir`` (see ``docs/sweeps.md``)::
 
-    cases/<key>.npz     the case's Result (Result.save, through the run's output= option;
-                        also written for a failed or interrupted run, up to where it stopped),
-                        with the case in its metadata["sweep_case"]
+    cases/<key>.npz     the case's Result, written by the run's output= option (Result.save;
+                        or cases/<key>.h5 with result_format="h5", where the run streams
+                        it); also written for a failed or interrupted run, up to where it
+                        stopped; the case in its metadata["sweep_case"]
     cases/<key>.json    the case's manifest: parameters, status, error, elapsed time, key
                         numbers; written atomically, "running" while the case runs
     summary.csv         one row per case: parameters, status, elapsed, key numbers (units in
@@ -206,16 +207,18 @@ def _now() -> str:
 
 def run_case(scenario: Scenario, parameters: Mapping[str, Any], key: str, cases_dir: str | Path, *,
              stop: float, step: float, record: Sequence[str] | None, record_every: int = 1,
-             observers: Sequence[Observer] = ()) -> dict[str, Any]:
+             observers: Sequence[Observer] = (), result_format: str = "npz") -> dict[str, Any]:
     """Run one case and return its manifest (also written to ``cases_dir/<key>.json``).
 
     Never raises for a failure of the case: the error (type, message, traceback) goes into
     the manifest with status ``"failed"``; a ``KeyboardInterrupt`` gives ``"interrupted"``.
-    ``observers`` are handed to the run (a streaming recorder plugs in here).
+    ``observers`` are handed to the run; the result goes to ``<key>.<result_format>``
+    through the run's ``output=`` option (whatever formats it writes: ``npz``, and ``h5``
+    where the framework streams HDF5).
     """
     cases_dir = Path(cases_dir)
     cases_dir.mkdir(parents=True, exist_ok=True)
-    result_path = cases_dir / f"{key}.npz"
+    result_path = cases_dir / f"{key}.{result_format}"
     manifest_path = cases_dir / f"{key}.json"
     params = {k: _jsonable(v) for k, v in parameters.items()}
     manifest: dict[str, Any] = {
@@ -398,8 +401,14 @@ def _row(case: Case, manifest: Mapping[str, Any] | None, skipped: bool = False) 
         return row
     row.update(status=manifest.get("status"), elapsed=manifest.get("elapsed"), error=manifest.get("error"),
                result=manifest.get("result"), skipped=skipped)
-    row.update(manifest.get("key_numbers") or {})
+    for name, value in (manifest.get("key_numbers") or {}).items():
+        row[_kn_column(name, case.parameters)] = value
     return row
+
+
+def _kn_column(name: str, parameters: Iterable[str]) -> str:
+    """The summary column of key number ``name``; suffixed where a swept parameter has the name."""
+    return f"{name} (result)" if name in parameters else name
 
 
 def plot_summary(summary: SweepSummary, path: str | Path, x: str | None = None) -> Path | None:
@@ -549,6 +558,7 @@ def sweep(
     progress: bool | None = None,
     plot: bool = True,
     observers: Callable[[Case], Sequence[Observer]] | None = None,
+    result_format: str = "npz",
 ) -> SweepSummary:
     """Run ``scenario`` once per case of ``parameters``; return the summary (see module doc).
 
@@ -559,6 +569,8 @@ def sweep(
     ``record``, ``record_every`` default to the scenario's.  ``out_dir`` defaults to
     ``out/sweep_<scenario>``; it must be reachable by the workers under the same path.
     ``observers(case)`` may give extra observers for each case's run (picklable).
+    ``result_format``: ``"npz"`` or ``"h5"``, the suffix of each case's result file, passed to
+    the run's ``output=`` (which decides how it is written).
     """
     if isinstance(scenario, str):
         scenario = load_scenario(scenario)
@@ -566,6 +578,8 @@ def sweep(
         raise ParameterError("sweep: give at most one of workers=N, scheduler=ADDRESS, serial=True")
     if workers is not None and (not isinstance(workers, int) or workers < 1):
         raise ParameterError(f"sweep: workers={workers!r}; give a whole number >= 1")
+    if result_format not in ("npz", "h5"):
+        raise ParameterError(f"sweep: result_format={result_format!r}; use 'npz' or 'h5'")
     raw_cases, given_units = expand_cases(parameters)
     names = list(dict.fromkeys(n for c in raw_cases for n in c))
     units = _check_cases(scenario, raw_cases, names, given_units)
@@ -614,7 +628,7 @@ def sweep(
             bar.set_postfix(failed=n_failed[0])
         bar.update(1)
 
-    run_args = dict(stop=stop, step=step, record=record, record_every=record_every)
+    run_args = dict(stop=stop, step=step, record=record, record_every=record_every, result_format=result_format)
     interrupted = False
     try:
         if not todo:
@@ -653,9 +667,10 @@ def _summary(scenario: str, cases: Sequence[Case], manifests: Mapping[int, dict[
     for c in cases:
         m = manifests.get(c.index) or {}
         for k in m.get("key_numbers") or {}:
-            if k not in key_numbers:
-                key_numbers.append(k)
-                all_units.setdefault(k, (m.get("key_number_units") or {}).get(k, ""))
+            col = _kn_column(k, names)
+            if col not in key_numbers:
+                key_numbers.append(col)
+                all_units.setdefault(col, (m.get("key_number_units") or {}).get(k, ""))
     for r in rows:
         if r.get("result"):
             r["result"] = str(out / "cases" / r["result"])
@@ -785,7 +800,7 @@ def cmd_sweep(args: Any) -> int:
     print(f"cosim sweep: {scenario.name!r} {where}, results in {out}")
     summary = sweep(scenario, parameters, workers=args.workers, scheduler=args.scheduler, serial=args.serial,
                     out_dir=out, stop=args.stop, step=args.step, record=record, record_every=args.record_every,
-                    progress=args.progress, plot=not args.no_plot)
+                    progress=args.progress, plot=not args.no_plot, result_format=args.format)
     print(summary.table())
     n_done = sum(1 for r in summary.rows if _is_done(r["status"]))
     n_skip = sum(1 for r in summary.rows if r.get("skipped"))
@@ -822,6 +837,8 @@ def register(subparsers: Any) -> None:
     s.add_argument("--step", type=float, help="macro step [s] (default: the scenario's)")
     s.add_argument("--record", action="append", metavar="PATTERN", help="ports to record (as cosim run --record)")
     s.add_argument("--record-every", type=int, default=None, help="record every k-th step")
+    s.add_argument("--format", choices=("npz", "h5"), default="npz",
+                   help="each case's result file: npz (Result.save) or h5 (where runs stream HDF5)")
     s.add_argument("--no-plot", action="store_true", help="no summary plot")
     s.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
                    help="progress bar over cases (default: on when the terminal is interactive)")

@@ -57,7 +57,8 @@ def test_csv_cases_parse_literals_units_and_comments(tmp_path):
 def test_cli_parses_param_lists_and_csv():
     args = build_parser().parse_args(["sweep", "britannia", "-p", "contact.K=0.21e9,2.1e9,21e9",
                                       "-p", "penetration=40,50.5", "--workers", "3", "-o", "out/s"])
-    assert (args.scenario, args.workers, args.scheduler, args.serial, args.output) == ("britannia", 3, None, False, "out/s")
+    assert (args.scenario, args.workers, args.scheduler, args.serial, args.output, args.format) == \
+        ("britannia", 3, None, False, "out/s", "npz")
     assert parse_param_lists(args.param) == {"contact.K": [0.21e9, 2.1e9, 21e9], "penetration": [40, 50.5]}
     args = build_parser().parse_args(["sweep", "two_mass", "--csv", "cases.csv", "--scheduler", "tcp://10.0.0.5:8786"])
     assert (args.csv, args.scheduler, args.param) == ("cases.csv", "tcp://10.0.0.5:8786", None)
