@@ -14,7 +14,6 @@ Scenarios are the ones applications register (entry-point group cosim.scenarios)
 from __future__ import annotations
 
 import argparse
-import ast
 import importlib
 import os
 import sys
@@ -24,20 +23,14 @@ from typing import Any
 
 import numpy as np
 
+from .values import parse_value as _value
+from .values import record_patterns as _record_patterns
+
 __all__ = ["main"]
 
 #: what ``cosim run`` writes when -o names no file type: HDF5, streamed while the run goes
 #: (crash-safe, memory bounded by a chunk; read by MATLAB, pandas, HDFView, Result.load)
 DEFAULT_SUFFIX = ".h5"
-
-
-def _value(text: str) -> Any:
-    if text.lower() in ("true", "false"):  # as written in shells and TOML, not only Python
-        return text.lower() == "true"
-    try:
-        return ast.literal_eval(text)
-    except (ValueError, SyntaxError):
-        return text
 
 
 def _split_params(items: list[str]) -> tuple[dict[str, Any], dict[str, Any]]:
@@ -127,7 +120,7 @@ def _component_class(ref: str) -> type:
 
     obj = _load_class(ref)
     if not (isinstance(obj, type) and issubclass(obj, Component)):
-        kind = type(obj).__name__ if not isinstance(obj, type) else f"class not derived from cosim.Component"
+        kind = type(obj).__name__ if not isinstance(obj, type) else "class not derived from cosim.Component"
         raise SystemExit(f"cosim: {ref!r} is not a component class ({kind}); name a cosim.Component "
                          "subclass, e.g. components.oscillator:Mass")
     return obj
@@ -226,12 +219,6 @@ def cmd_run(args: argparse.Namespace) -> int:
                 kind = "plot" if Path(path).suffix.lower() in (".png", ".pdf", ".svg") else "file"
                 print(f"    {kind}: {path}")
     return status
-
-
-def _record_patterns(items: list[str]) -> list[str]:
-    """``--record`` values: glob patterns, comma-separated or repeated; ``all``: every port."""
-    patterns = [p.strip() for item in items for p in item.split(",") if p.strip()]
-    return ["*"] if "all" in patterns else patterns
 
 
 def file_size(path: Path) -> str:
@@ -395,6 +382,8 @@ def build_parser() -> argparse.ArgumentParser:
     from .fmi.ssp import register as register_ssp
 
     register_ssp(sub)
+    from .sweep import register as register_sweep
+    register_sweep(sub)
     add_plugin_commands(sub)
     return ap
 
