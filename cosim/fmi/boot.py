@@ -35,7 +35,9 @@ def prefer_host(resources: str, packages: Iterable[str]) -> None:
                 importlib.import_module(pkg)
         finally:
             sys.path[:] = saved
-    if resources not in sys.path:
+    # the bundled copy only for what the host lacks: a host that has every package keeps
+    # its sys.path as it was (each FMU it loads would otherwise leave a directory there)
+    if any(pkg not in sys.modules for pkg in packages) and resources not in sys.path:
         sys.path.insert(0, resources)
     try:
         for pkg in packages:

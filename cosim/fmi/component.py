@@ -54,6 +54,7 @@ import logging
 import math
 import re
 import shutil
+import sys
 import weakref
 from collections import deque
 from collections.abc import Callable, Sequence
@@ -579,6 +580,11 @@ class FMUComponent(Component):
             self._states.clear()
             binding.free()
         finally:
+            # PythonFMU's binaries put the FMU's resources folder on sys.path and leave it
+            # there; the folder is deleted with this component, so its entry goes now
+            where = getattr(self, "_unzip_dir", None)
+            if where:
+                sys.path[:] = [p for p in sys.path if not str(p).startswith(str(where))]
             self._fn.clear()
             self._handle = None
             self._step = None
