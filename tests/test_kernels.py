@@ -83,14 +83,20 @@ def test_pile_model_kernel_step_equals_the_numpy_path_with_loads_and_works():
     for m in (fast, ref):
         m.static_equilibrium(1e5, 0.0, 0.0, np.zeros(ns), np.zeros(ns))
     h = 0.9 * fast.max_step()
+    # each state judged against its largest magnitude over the run: after the pulse the
+    # axial velocity is twenty times below its peak, and 200 steps of round-off in two
+    # solvers (dense inverse, band Cholesky) are measured against the motion, not the tail
+    peak = np.zeros(4)
     for i in range(200):
         F = 1e6 * math.sin(math.pi * i / 50) ** 2 if i < 50 else 0.0
         args = (h, F, 1e3 * math.sin(0.2 * i), -5e2, 1e3 * q * math.cos(0.1 * i), -2e2 * q)
         fast.step(*args)
         ref.step(*args)
-    for a, b in ((fast.w, ref.w), (fast.u, ref.u), (fast.velocity(), ref.velocity()),
-                 (fast.lateral_velocity(), ref.lateral_velocity())):
-        assert _close(a, b, float(np.max(np.abs(b))))
+        states = (ref.w, ref.u, ref.velocity(), ref.lateral_velocity())
+        peak = np.maximum(peak, [float(np.max(np.abs(x))) for x in states])
+    for (a, b), scale in zip(((fast.w, ref.w), (fast.u, ref.u), (fast.velocity(), ref.velocity()),
+                              (fast.lateral_velocity(), ref.lateral_velocity())), peak):
+        assert _close(a, b, scale)
     scale = max(ref.E_kin_ax + ref.E_strain_ax, ref.E_kin_lat + ref.E_strain_lat, abs(ref.W_F_head))
     for name in ("E_kin_ax", "E_strain_ax", "W_ext_ax", "W_damp_ax", "E_kin_lat", "E_strain_lat", "W_ext_lat",
                  "W_damp_lat", "W_F_head", "W_Q_head", "W_sleeve"):
