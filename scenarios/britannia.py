@@ -36,6 +36,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from scipy.integrate import trapezoid  # numpy 1.24 (our floor) has no np.trapezoid
 
 from components.contact import Contact, pile_connections
 from components.hammer import Hammer
@@ -197,7 +198,7 @@ def largest_peak_velocity_change(t: np.ndarray, a: np.ndarray) -> tuple[float, f
     while hi < len(a) - 1 and np.sign(a[hi + 1]) == s:
         hi += 1
     seg = slice(lo, hi + 1)
-    return float(t[i]), float(np.trapezoid(a[seg], t[seg])) if hi > lo else 0.0
+    return float(t[i]), float(trapezoid(a[seg], t[seg])) if hi > lo else 0.0
 
 
 def design_loads(result: Any) -> dict[str, Quantity]:
