@@ -27,9 +27,25 @@ Time integration: :class:`structural.integrators.CentralDifference` (undamped he
 the contact forces at t_n as loads; ``substeps`` internal steps per macro step with the
 follower top extrapolated linearly, ``w_F0(t_n + s) = w_head + s v_head``.  The stable
 step is :func:`~structural.integrators.stable_step` with every contact closed and the
-follower top held (the stiffest configuration).  Monitoring at t_n uses the velocity
-``v_{n-1/2} + h/2 a_n``; ``W_follower`` is the trapezoidal work of F_head over the
-communication points, so ``E_kin + E_strain + E_pot + W_follower`` is conserved.
+follower top held (the stiffest configuration).
+
+Energy monitoring (docs/physics.md, "Energy bookkeeping of the blow"): the energy outputs
+at t_n are the scheme's own discrete energy at t_n - h/2, which the leapfrog step changes
+by exactly the centred work of its loads, ``r_n . (w_{n+1} - w_{n-1}) / 2``:
+
+* ``E_kin = 1/2 v_{n-1/2}^T M v_{n-1/2}``, rod strain ``1/2 w_{n-1}^T K w_n``,
+  ``E_pot = f_g . (w_0 - (w_{n-1} + w_n) / 2)``;
+* each non-tension spring stores ``P_{n-1} P_n / (2 k)`` (``k/2 d_{n-1} d_n`` while closed,
+  zero while open);
+* ``W_follower = sum_k F_k (w_head,k+1 - w_head,k-1) / 2`` up to step n-1 (the follower
+  top is an input sequence, ``w_head,-1 = w_head,0``): exactly the pile's booking of the
+  work of F_head, so hammer + pile telescope.
+
+With one internal step per macro step, ``E_kin + E_strain + E_pot + W_follower`` is then
+conserved to round-off except for a second-order residue each time a spring opens or
+closes (under ``k (v h)^2 / 8`` per event).  Before the first step the outputs are the
+physical energies at t0 (the ram at ``v0``).  ``E_ram_kin`` and ``v_ram`` are the ram's at
+t_n, from the velocity ``v_{n-1/2} + h/2 a_n``.
 """
 
 from __future__ import annotations
@@ -263,8 +279,10 @@ class HammerModel:
         self.blow_over = False
         self._flags[4] = 0  # no step taken
         self.W = 0.0
-        self.F_prev: float | None = None
+        self.F_prev: float | None = None  # contact forces and follower top of the last step
+        self.P_prev = (0.0, 0.0)
         self.wh_prev = 0.0
+        self.wh_prev2 = 0.0  # the follower top one step before that
         # summed in the order of the monitoring, so that E_pot(t0) is exactly zero
         self.E_pot0 = kernels.dot(self.f_g, self.w_init) if self.integrator.kernel else float(self.f_g @ self.w_init)
         self._cache: tuple[Any, ...] | None = None
@@ -281,11 +299,11 @@ class HammerModel:
     def get_state(self) -> dict[str, Any]:
         return {"integrator": self.integrator.get_state(), "ram_made": self.ram_made,
                 "ram_released": self.ram_released, "blow_over": self.blow_over, "W": self.W,
-                "F_prev": self.F_prev, "wh_prev": self.wh_prev}
+                "F_prev": self.F_prev, "P_prev": self.P_prev, "wh_prev": self.wh_prev, "wh_prev2": self.wh_prev2}
 
     def set_state(self, st: dict[str, Any]) -> None:
         self.integrator.set_state(st["integrator"])
-        for k in ("ram_made", "ram_released", "blow_over", "W", "F_prev", "wh_prev"):
+        for k in ("ram_made", "ram_released", "blow_over", "W", "F_prev", "P_prev", "wh_prev", "wh_prev2"):
             setattr(self, k, st[k])
         self._flags[4] = self.integrator.steps > 0
         self._cache = None
@@ -357,6 +375,7 @@ class HammerModel:
             # the same quantities as the numpy branch, in one compiled call
             loads, a, v, Mv = self._buffers  # read by step() only (through the cache)
             v_base, kick = self._velocity_base()
+            v_k = v_base if integ.steps == 0 else integ.v_half  # the kinetic energy's velocity
             h = self._h_next
             if h is not None and s.substeps == 1:
                 # the step that usually follows (same state, w_head and h) in the same call
@@ -365,12 +384,13 @@ class HammerModel:
                 out = np.empty((4, self.n))
                 flags_new = self._flags_spare
                 p_ra, p_sh, f, d_ra, d_af, e_ram, e_kin, p_ram, wkw, fgw = kernels.hammer_evaluate_step(
-                    self._C, w, integ.Kw, v_base, kick, w_head, self.f_g, self.m_row, self._hp, loads, a, v, Mv,
+                    self._C, w, integ.w_prev, integ.Kw, v_base, kick, v_k, w_head, self.f_g, self.m_row, self._hp,
+                    loads, a, v, Mv,
                     h, integ.v_half, vs_base, vs_kick, self._flags, flags_new, out)
                 self._pending = (integ.steps, w_head, h, out, flags_new)
             else:
                 p_ra, p_sh, f, d_ra, d_af, e_ram, e_kin, p_ram, wkw, fgw = kernels.hammer_evaluate(
-                    self._C, w, integ.Kw, v_base, kick, w_head, self.ram_released, self.f_g,
+                    self._C, w, integ.w_prev, integ.Kw, v_base, kick, v_k, w_head, self.ram_released, self.f_g,
                     self.m_row, self._hp, loads, a, v, Mv)
             contacts = (p_ra, p_sh, f, d_ra, d_af)
         else:
@@ -379,9 +399,10 @@ class HammerModel:
             loads = self._loads(p_ra, p_sh, f)
             a = integ.acceleration(loads)
             v = integ.velocity(a=a)  # v_{n-1/2} + h/2 a_n
-            Mv = self.M @ v
-            e_ram, e_kin = 0.5 * float(v[:nR] @ Mv[:nR]), 0.5 * float(v @ Mv)
-            p_ram, wkw, fgw = float(self.m_row @ v[:nR]), float(w @ integ.Kw), float(self.f_g @ w)
+            v_k = v if integ.steps == 0 else integ.v_half  # the kinetic energy's velocity
+            e_ram, e_kin = 0.5 * float(v[:nR] @ (self.M[:nR, :nR] @ v[:nR])), 0.5 * float(v_k @ (self.M @ v_k))
+            p_ram, wkw = float(self.m_row @ v[:nR]), float(integ.w_prev @ integ.Kw)
+            fgw = 0.5 * (float(self.f_g @ w) + float(self.f_g @ integ.w_prev))
         # step() reuses these while state and w_head are unchanged (same arithmetic)
         self._cache = (integ.steps, w_head, contacts, loads, a)
         self.F_head = f
@@ -393,12 +414,11 @@ class HammerModel:
         self.E_ram_kin = e_ram
         self.E_kin = e_kin
         self.v_ram = p_ram / self.m_ram
-        self.E_strain = 0.5 * wkw + 0.5 * (p_ra * p_ra / s.k_A + f * f / s.k_A + p_sh * p_sh / s.k_H)
+        # the springs' staggered energies P_{n-1} P_n / 2k (at t0: the physical P_0^2 / 2k)
+        f_p, (pra_p, psh_p) = (f, (p_ra, p_sh)) if self.F_prev is None else (self.F_prev, self.P_prev)
+        self.E_strain = 0.5 * wkw + 0.5 * (pra_p * p_ra / s.k_A + f_p * f / s.k_A + psh_p * p_sh / s.k_H)
         self.E_pot = self.E_pot0 - fgw
-        if self.F_prev is None:
-            self.W_follower = self.W
-        else:
-            self.W_follower = self.W + 0.5 * (self.F_prev + f) * (w_head - self.wh_prev)
+        self.W_follower = self._work_to(w_head)
 
     def state_outputs(self) -> tuple[float, float, float, bool, bool, bool]:
         """(w_anvil, d_ram_anvil, d_casing_anvil, contact_ra, contact_sh, first blow not over)
@@ -455,7 +475,7 @@ class HammerModel:
             p = self._pending
             self._pending = None
             if p is not None and p[0] == integ.steps and p[1] == w_head and p[2] == h:
-                self._commit(h, w_head, c[2][2], c[4], p[3], p[4])
+                self._commit(h, w_head, c[2][:3], c[4], p[3], p[4])
             else:
                 self._kernel_step(dl, w_head, c is not None and c[0] == integ.steps and c[1] == w_head)
             return
@@ -466,11 +486,7 @@ class HammerModel:
             loads = self._loads(p_ra, p_sh, f)
             a = integ.acceleration(loads)
         self._cache = None
-        # work on the follower up to t_n (trapezoidal rule over communication points)
-        if self.F_prev is not None:
-            self.W += 0.5 * (self.F_prev + f) * (w_head - self.wh_prev)
-        self.F_prev = f
-        self.wh_prev = w_head
+        self._book(w_head, p_ra, p_sh, f)
         self._update_flags(d_ra, d_af)
         integ.step(dl, loads, a)
         for j in range(1, n_sub):
@@ -478,6 +494,22 @@ class HammerModel:
             self._update_flags(d_ra, d_af)
             loads = self._loads(p_ra, p_sh, f)
             integ.step(dl, loads, integ.acceleration(loads))
+            self.P_prev = (p_ra, p_sh)  # the springs' energies follow the last internal step
+
+    def _work_to(self, w_head: float) -> float:
+        """W_follower at t_n: the centred work of F_head up to the last step,
+        ``sum_k F_k (w_head,k+1 - w_head,k-1) / 2`` (the pile's own booking)."""
+        if self.F_prev is None:
+            return self.W
+        return self.W + 0.5 * self.F_prev * (w_head - self.wh_prev2)
+
+    def _book(self, w_head: float, p_ra: float, p_sh: float, f: float) -> None:
+        """Close the previous step's work at t_n and keep t_n's forces for the next."""
+        self.W = self._work_to(w_head)
+        self.wh_prev2 = w_head if self.F_prev is None else self.wh_prev
+        self.F_prev = f
+        self.P_prev = (p_ra, p_sh)
+        self.wh_prev = w_head
 
     def _kernel_step(self, h: float, w_head: float, cached: bool) -> None:
         """:meth:`step` with one internal step, by the compiled kernel (the same arithmetic)."""
@@ -489,18 +521,17 @@ class HammerModel:
         flags = self._flags_spare
         flags[:] = self._flags
         out = np.empty((4, self.n))
-        f = kernels.hammer_step(h, w_head, cached, self._C, integ.w, integ.Kw, integ.v_half, v_base,
-                                kick, self.f_g, self.m_row, self._hp, flags, loads, a, out)
-        self._commit(h, w_head, f, a, out, flags)
+        forces = kernels.hammer_step(h, w_head, cached, self._C, integ.w, integ.Kw, integ.v_half, v_base,
+                                     kick, self.f_g, self.m_row, self._hp, flags, loads, a, out)
+        self._commit(h, w_head, forces, a, out, flags)
 
-    def _commit(self, h: float, w_head: float, f: float, a: np.ndarray, out: np.ndarray, flags: np.ndarray) -> None:
-        """Take a step a kernel computed: the work up to t_n, the new flags and state."""
+    def _commit(self, h: float, w_head: float, forces: tuple[float, float, float], a: np.ndarray,
+                out: np.ndarray, flags: np.ndarray) -> None:
+        """Take a step a kernel computed: the work up to t_n, the new flags and state;
+        ``forces`` = (P_RA, P_H, F_head) at t_n."""
         integ = self.integrator
         self._cache = None
-        if self.F_prev is not None:
-            self.W += 0.5 * (self.F_prev + f) * (w_head - self.wh_prev)
-        self.F_prev = f
-        self.wh_prev = w_head
+        self._book(w_head, *forces)
         self._flags, self._flags_spare = flags, self._flags
         first = integ.v0 is not None
         integ.advance(h, out, ())

@@ -22,7 +22,7 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 
-__all__ = ["NUMBA", "P", "band", "half_bandwidth", "cholesky_band", "band_matvec", "pack", "cd_step", "cd_step_any", "pile_step", "pile_outputs", "band_solve", "cd_kick", "hammer_monitor", "hammer_contacts", "hammer_evaluate", "hammer_step", "hammer_evaluate_step", "cd_step_diag", "modal_step", "dot", "compiled"]
+__all__ = ["NUMBA", "P", "band", "half_bandwidth", "cholesky_band", "band_matvec", "pack", "cd_step", "cd_step_any", "pile_step", "pile_outputs", "band_solve", "cd_kick", "hammer_monitor", "hammer_contacts", "hammer_staggered", "hammer_evaluate", "hammer_step", "hammer_evaluate_step", "cd_step_diag", "modal_step", "dot", "compiled"]
 
 try:  # pragma: no cover - depends on the environment
     if os.environ.get("PILECOSIM_NO_NUMBA"):
@@ -314,14 +314,35 @@ def hammer_loads(f_g, p_ra, p_sh, f, iR, iS, iA, loads):
 
 
 @_jit
-def hammer_evaluate(C, w, Kw, v_base, kick, w_f, released, f_g, m_row, hp, loads, a, v, Mv):
+def hammer_staggered(C, w, w_prev, Kw, v_half, f_g, tmp):
+    """The hammer's discrete energy terms at t_n - h/2 (the integrator's staggered energy):
+    returns (``v_{n-1/2} . M v_{n-1/2}``, ``w_{n-1} . K w_n``, ``f_g . (w_{n-1} + w_n) / 2``);
+    ``tmp`` scratch of the state's size."""
+    band_matvec(C[10:15], v_half, tmp)
+    e_kin = 0.0
+    wkw = 0.0
+    fg0 = 0.0
+    fg1 = 0.0
+    for k in range(w.shape[0]):
+        e_kin += v_half[k] * tmp[k]
+        wkw += w_prev[k] * Kw[k]
+        fg0 += f_g[k] * w[k]
+        fg1 += f_g[k] * w_prev[k]
+    return e_kin, wkw, 0.5 * (fg0 + fg1)
+
+
+@_jit
+def hammer_evaluate(C, w, w_prev, Kw, v_base, kick, v_half, w_f, released, f_g, m_row, hp, loads, a, v, Mv):
     """Contacts, loads and :func:`hammer_monitor` at t_n in one call; ``hp`` = (n_ram, i_R,
-    i_S, i_A, k_A, k_H, m_ram).  Returns the contacts' five values and the monitor's five."""
+    i_S, i_A, k_A, k_H, m_ram).  Returns the contacts' five values, the ram's kinetic energy
+    and momentum at t_n and the three :func:`hammer_staggered` terms (``v_half``: the
+    velocity of the last half step, ``v0`` before the first)."""
     nR, iR, iS, iA = int(hp[0]), int(hp[1]), int(hp[2]), int(hp[3])
     p_ra, p_sh, f, d_ra, d_af = hammer_contacts(w, w_f, released, iR, iS, iA, hp[4], hp[5])
     hammer_loads(f_g, p_ra, p_sh, f, iR, iS, iA, loads)
-    e_ram, e_kin, p_ram, wkw, fgw = hammer_monitor(C, loads, Kw, w, v_base, kick, nR, m_row, f_g, a, v, Mv)
-    return p_ra, p_sh, f, d_ra, d_af, e_ram, e_kin, p_ram, wkw, fgw
+    e_ram, _, p_ram, _, _ = hammer_monitor(C, loads, Kw, w, v_base, kick, nR, m_row, f_g, a, v, Mv)
+    e_kin, wkw, fgw = hammer_staggered(C, w, w_prev, Kw, v_half, f_g, Mv)
+    return p_ra, p_sh, f, d_ra, d_af, e_ram, 0.5 * e_kin, p_ram, wkw, fgw
 
 
 @_jit
@@ -330,7 +351,7 @@ def hammer_step(h, w_f, cached, C, w, Kw, v_half, v_base, kick, f_g, m_row, hp, 
     contacts, loads and ``a`` at t_n unless ``cached`` (then ``loads``, ``a`` hold them), the
     contact flags ``flags`` = [ram made, ram released, blow over, second impact allowed,
     steps taken > 0] updated in place, the kick ``v_new = v_base + kick a`` into ``out``
-    (``hp`` as in :func:`hammer_evaluate`).  Returns F_head at t_n."""
+    (``hp`` as in :func:`hammer_evaluate`).  Returns (P_RA, P_H, F_head) at t_n."""
     nR, iR, iS, iA = int(hp[0]), int(hp[1]), int(hp[2]), int(hp[3])
     p_ra, p_sh, f, d_ra, d_af = hammer_contacts(w, w_f, flags[1] != 0, iR, iS, iA, hp[4], hp[5])
     if not cached:
@@ -351,18 +372,18 @@ def hammer_step(h, w_f, cached, C, w, Kw, v_half, v_base, kick, f_g, m_row, hp, 
         flags[2] = 1
     flags[4] = 1
     cd_kick(kick, h, a, w, v_base, C, out)
-    return f
+    return p_ra, p_sh, f
 
 
 @_jit
-def hammer_evaluate_step(C, w, Kw, v_base, kick, w_f, f_g, m_row, hp, loads, a, v, Mv,
+def hammer_evaluate_step(C, w, w_prev, Kw, v_base, kick, v_k, w_f, f_g, m_row, hp, loads, a, v, Mv,
                          h, v_half, v_base_s, kick_s, flags, flags_new, out):
     """:func:`hammer_evaluate` and, on its loads and acceleration, the :func:`hammer_step` of
     size ``h`` that usually follows (flags updated into ``flags_new``, state into ``out``):
     one call per macro step when the master evaluates and then steps with the same inputs."""
     for k in range(flags.shape[0]):
         flags_new[k] = flags[k]
-    r = hammer_evaluate(C, w, Kw, v_base, kick, w_f, flags[1] != 0, f_g, m_row, hp, loads, a, v, Mv)
+    r = hammer_evaluate(C, w, w_prev, Kw, v_base, kick, v_k, w_f, flags[1] != 0, f_g, m_row, hp, loads, a, v, Mv)
     hammer_step(h, w_f, True, C, w, Kw, v_half, v_base_s, kick_s, f_g, m_row, hp, flags_new, loads, a, out)
     return r
 

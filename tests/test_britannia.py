@@ -139,30 +139,39 @@ def test_static_contact_force_matches_the_hand_calculation(start):
 @pytest.fixture(scope="module")
 def undamped():
     system = B.build(damping=False)
-    return system.run(0.03, H, record=B.RECORD, progress=False)
+    return system.run(0.03, H, record=B.RECORD + ["hammer.contact_*"], progress=False)
 
 
 def test_energy_closes_without_damping(undamped):
-    """Energy of all four components (dashpots off, template undamped): closes to the
-    hammer-pile interface's coupling error; the contact interfaces close to round-off."""
+    """Energy of all four components (dashpots off, template undamped): every interface's
+    work is booked alike on both sides (to round-off); what is left is the hammer's contact
+    events, second order in the step."""
     r = undamped
     E0 = float(r["hammer.E_ram_kin"][0])
     assert np.max(np.abs(r["pile.W_damp_lateral"])) == 0.0 and np.max(np.abs(r["template.W_damp"])) == 0.0
     bal = B.energy_closure(r)
     mism = B.interface_mismatch(r)
-    assert np.max(np.abs(bal - bal[0])) / E0 < 5e-3
+    assert np.max(np.abs(bal - bal[0])) / E0 < 1e-4  # measured 3.1e-5
+    assert np.max(np.abs(mism["hammer-pile (F_head)"])) / E0 < 1e-12
     assert np.max(np.abs(mism["contact-pile (q_sleeve)"])) / E0 < 1e-6
     assert np.max(np.abs(mism["contact-template (F, M_sleeve)"])) / E0 < 1e-6
-    # what is left is the work across the hammer-pile interface, counted differently by the
-    # two sides (trapezoidal on the hammer, F_n dw on the pile)
-    hp = mism["hammer-pile (F_head)"]
-    assert np.max(np.abs(bal - bal[0] - hp + hp[0])) / E0 < 1e-3
+    # between the steps where a hammer spring opens or closes the balance drifts by under
+    # 1e-9 of the blow per step (measured 4.5e-10, falling as h^2)
+    flags = np.array([r[f"hammer.{k}"] for k in ("contact_ram_anvil", "contact_casing_anvil",
+                                                 "contact_anvil_follower")]).T
+    changed = np.nonzero(np.any(flags[1:] != flags[:-1], axis=1))[0]
+    near = np.zeros(len(bal) - 1, bool)
+    for j in changed:
+        near[max(0, j - 2): j + 3] = True
+    assert np.max(np.abs(np.diff(bal)[~near])) / E0 < 1e-9
 
 
-def test_energy_closure_converges_at_first_order_and_meets_0_1_percent(undamped):
-    """The closure error is the hammer-pile interface's, set during the blow (the 60 ms run
-    and the 1 s runs give the same figure) and first order in the step: fitted over
-    h = 10, 5, 2.5 us, and below 0.1 % of the blow energy at 2.5 us."""
+def test_energy_closure_converges_and_meets_0_1_percent(undamped):
+    """The closure error is set by the hammer's contact events during the blow: each leaves
+    ``k/2 d_n d_{n+1}`` (the spring's compressions on either side of the opening), second
+    order in the step but with a factor that depends on where in the step the event falls,
+    so the rate fitted over h = 10, 5, 2.5 us is 1.4 (errors 3.1e-5, 2.0e-5, 4.5e-6 of the
+    blow); 0.1 % is met thirty times over at 10 us."""
     def error(r):
         bal = B.energy_closure(r)
         return float(np.max(np.abs(bal - bal[0])) / r["hammer.E_ram_kin"][0])
@@ -172,8 +181,9 @@ def test_energy_closure_converges_at_first_order_and_meets_0_1_percent(undamped)
     for h in hs[1:]:
         errs.append(error(B.build(damping=False).run(0.015, h, record=B.RECORD, progress=False)))
     rate = np.polyfit(np.log(hs), np.log(errs), 1)[0]
-    assert 0.9 < rate < 1.1
-    assert errs[-1] < 1e-3
+    print(f"\nenergy closure {np.array(errs)} of the blow at h = 10, 5, 2.5 us; fitted rate {rate:.2f}")
+    assert 1.2 < rate < 2.5
+    assert max(errs) < 1e-4
 
 
 # ----------------------------------------------------------------------------- rigid sleeve twin

@@ -145,7 +145,9 @@ def test_energy_closure_without_damping(second_impact):
     total = r["hammer.E_kin"] + r["hammer.E_strain"] + r["hammer.W_follower"]
     err = float(np.abs(total - e0).max() / e0)
     print(f"\nenergy closure (second_impact={second_impact}): max |error| = {err:.2e} of E_blow")
-    assert err < 1e-3
+    # the discrete energy telescopes with W_follower booked on the follower top's input
+    # sequence; what is left is second order at the contact events (1.0e-6 / 1.1e-6 at 1 us)
+    assert err < 1e-5
     assert r["hammer.W_follower"][-1] > 0.5 * e0  # most energy went into the pile
 
 
@@ -154,7 +156,7 @@ def test_energy_closure_with_gravity_and_static_start():
     total = r["hammer.E_kin"] + r["hammer.E_strain"] + r["hammer.E_pot"] + r["hammer.W_follower"]
     e0 = r["hammer.E_ram_kin"][0] + r["hammer.E_strain"][0]
     assert r["hammer.E_pot"][0] == 0.0 and r["hammer.W_follower"][0] == 0.0
-    assert float(np.abs(total - e0).max()) < 1e-3 * r["hammer.E_ram_kin"][0]
+    assert float(np.abs(total - e0).max()) < 1e-5 * r["hammer.E_ram_kin"][0]  # measured 1.6e-7
 
 
 # ------------------------------------------------------------------------------- 5

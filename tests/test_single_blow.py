@@ -56,11 +56,22 @@ def test_energy_closes(cosim_run):
     e0 = r["hammer.E_ram_kin"][0]
     assert e0 == pytest.approx(24e3, rel=1e-12)  # eq. 3.25 with Table 4.4's 24 kJ
     balance = energy_balance(r)
-    # hammer and pile book the interface work half a step apart (trapezoid to t_n vs
-    # centred increment): a first-order offset F v h / 2, 0.3 % of the blow at h = 10 us
-    assert np.max(np.abs(balance - balance[0])) / e0 < 5e-3
-    # once the blow is over the two bookings of the work on the follower agree
-    assert r["hammer.W_follower"][-1] == pytest.approx(r["pile.W_F_head"][-1], rel=1e-9)
+    # hammer and pile book the work of F_head by the same centred rule on the same values:
+    # the interface cancels at every point, and the hammer's staggered discrete energy
+    # telescopes; what is left is the second-order residue of the contact events
+    # (3.1e-5 of the blow at h = 10 us, docs/physics.md)
+    assert np.max(np.abs(balance - balance[0])) / e0 < 1e-4
+    assert np.max(np.abs(r["hammer.W_follower"] - r["pile.W_F_head"])) <= 1e-12 * e0
+    # away from the steps where a hammer spring opens or closes the balance is constant to
+    # round-off (measured 4e-13 of the blow per step)
+    flags = np.array([r[f"hammer.{k}"] for k in ("contact_ram_anvil", "contact_casing_anvil",
+                                                 "contact_anvil_follower")]).T
+    changed = np.nonzero(np.any(flags[1:] != flags[:-1], axis=1))[0]
+    near = np.zeros(len(balance) - 1, bool)
+    for j in changed:
+        near[max(0, j - 2): j + 3] = True
+    assert 0 < len(changed) < 100
+    assert np.max(np.abs(np.diff(balance)[~near])) < 1e-11 * e0
     assert 0.8 * e0 < r["hammer.W_follower"][-1] < e0  # most of the blow enters the pile
     assert r["pile.W_damp_axial"][-1] > 0.8 * r["hammer.W_follower"][-1]  # radiated into the soil
 
