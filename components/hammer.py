@@ -9,7 +9,9 @@ Conventions: z down, compression positive, SI units; ``alpha`` and ``azimuth`` i
 (alpha is validated to lie in [0, 10] degrees and the error says so in both units).
 ``F_head(t_n) = k_A max(0, w_A(t_n) - w_head(t_n))`` depends directly on ``w_head``
 (declared feedthrough); the state advances t_n -> t_n + h with ``substeps`` internal
-steps, the follower top extrapolated with ``v_head`` (used for nothing else).
+steps, the follower top extrapolated with ``v_head`` (used for nothing else).  The energy
+outputs are the scheme's discrete energy at t - h/2 and ``W_follower`` the centred work on
+the ``w_head`` sequence, so hammer and pile energies close together (docs/physics.md).
 :meth:`Hammer.lateral_properties` gives the casing and attached masses for the pile's
 lateral beam.
 """
@@ -143,11 +145,11 @@ class Hammer(Component):
     contact_anvil_follower: bool = output_port(False, description="anvil-follower spring in compression", depends_on=("w_head",))
     contact_casing_anvil: bool = output_port(False, description="casing shoulder-anvil spring in compression")
     first_blow: bool = output_port(True, description="lateral shear coupled to F_head (first blow not over)")
-    E_ram_kin: float = output_port(0.0, unit="J", description="ram kinetic energy", depends_on=("w_head",))
-    E_kin: float = output_port(0.0, unit="J", description="hammer kinetic energy (ram, casing, anvil)", depends_on=("w_head",))
-    E_strain: float = output_port(0.0, unit="J", description="hammer strain energy (rods and contact springs)", depends_on=("w_head",))
-    E_pot: float = output_port(0.0, unit="J", description="gravity potential energy relative to t = 0", depends_on=("w_head",))
-    W_follower: float = output_port(0.0, unit="J", description="work done by F_head on the follower top", depends_on=("w_head",))
+    E_ram_kin: float = output_port(0.0, unit="J", description="ram kinetic energy at t", depends_on=("w_head",))
+    E_kin: float = output_port(0.0, unit="J", description="hammer kinetic energy (ram, casing, anvil), the scheme's at t - h/2", depends_on=("w_head",))
+    E_strain: float = output_port(0.0, unit="J", description="hammer strain energy (rods and contact springs), the scheme's at t - h/2", depends_on=("w_head",))
+    E_pot: float = output_port(0.0, unit="J", description="gravity potential energy relative to t = 0, the scheme's at t - h/2", depends_on=("w_head",))
+    W_follower: float = output_port(0.0, unit="J", description="work done by F_head on the follower top (centred rule, as the pile books it)", depends_on=("w_head",))
 
     # ------------------------------------------------------------------ records
     def spec(self) -> HammerSpec:
