@@ -25,6 +25,7 @@ linear case (all springs closed) ``W_pile + W_sleeve = -(E_spring - E_spring(t0)
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -140,36 +141,54 @@ class Contact(Component):
     # ---------------------------------------------------------------- contract
     def setup(self, start_time: float = 0.0) -> None:
         super().setup(start_time)
-        self._law = self.law()
-        self.d_nodes[...] = self._law.depths
+        law = self._law = self.law()
+        self.d_nodes[...] = law.depths
         self._u_ref = np.array(np.broadcast_to(np.asarray(self.u_sleeve_ref, float), (3,)))
         self._rot_ref = np.array(np.broadcast_to(np.asarray(self.rot_sleeve_ref, float), (3,)))
-        self._prev: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None
+        n = law.depths.size
+        y_ref = np.concatenate([np.zeros(3 * n), self._u_ref, self._rot_ref])
+        self._r0 = law.R @ y_ref if np.any(y_ref) else None
+        self._n3 = 3 * n
+        # two sets of buffers: the outputs of the last evaluation and those at the last
+        # communication point a step was taken from (the trapezoidal works need both)
+        self._slots = (law.buffers(), law.buffers())
+        self._now: int = 0  # slot of the last evaluation
+        self._prev: int | None = None  # slot of the point the last step started from
+        self._key: bytes | None = None  # the inputs the outputs in slot _now belong to
         self._W = (0.0, 0.0)
         self.evaluate()
 
     def evaluate(self) -> None:
-        st = self._law.evaluate(self.u_pile_x, self.u_pile_y, self.u_sleeve - self._u_ref, self.rot_sleeve - self._rot_ref,
-                                self.v_pile_z, self.v_sleeve)
-        self.q_pile_x = st.q_x
-        self.q_pile_y = st.q_y
-        self.q_pile_z = st.q_z
-        self.F_sleeve = st.F_sleeve
-        self.M_sleeve = st.M_sleeve
-        self.in_contact = st.active
-        self.f_segment = st.f_segment
-        self.F_interaction = float(np.hypot(st.F_sleeve[0], st.F_sleeve[1]))
-        self.E_spring = st.energy
-        y_p = np.concatenate([self.u_pile_x, self.u_pile_y, self.w_pile])
-        y_s = np.concatenate([self.u_sleeve, self.rot_sleeve])
-        f_p = np.concatenate([st.q_x, st.q_y, st.q_z])
-        f_s = np.concatenate([st.F_sleeve, st.M_sleeve])
-        self._now = (y_p, y_s, f_p, f_s)
+        """The outputs for the current inputs; the law is evaluated once per set of input
+        values (the master asks again as other components' outputs propagate)."""
+        write = 0 if self._prev is None else 1 - self._prev
+        b = self._slots[write]
+        y = b.y
+        np.concatenate((self.u_pile_x, self.u_pile_y, self.w_pile, self.u_sleeve, self.rot_sleeve), out=y)
+        key = y.tobytes()
+        if self.friction > 0.0:
+            key += self.v_pile_z.tobytes() + self.v_sleeve.tobytes()
+        if key == self._key:
+            return
+        self._key = key
+        self._now = write
+        self.E_spring = self._law.evaluate_packed(y, self.v_pile_z, self.v_sleeve, b, self._r0)
+        self.q_pile_x = b.q_x
+        self.q_pile_y = b.q_y
+        self.q_pile_z = b.q_z
+        self.F_sleeve = b.F
+        self.M_sleeve = b.M
+        self.in_contact = b.active
+        self.f_segment = b.f_n
+        self.F_interaction = math.hypot(b.F[0], b.F[1])
         W_p, W_s = self._W
         if self._prev is not None:
-            yp0, ys0, fp0, fs0 = self._prev
-            W_p += 0.5 * float((fp0 + f_p) @ (y_p - yp0))
-            W_s += 0.5 * float((fs0 + f_s) @ (y_s - ys0))
+            a = self._slots[self._prev]
+            dp, dy, n3 = b.dp, b.dy, self._n3
+            np.add(a.p, b.p, out=dp)
+            np.subtract(y, a.y, out=dy)
+            W_p += 0.5 * float(dp[:n3] @ dy[:n3])
+            W_s += 0.5 * float(dp[n3:] @ dy[n3:])
         self.W_pile = W_p
         self.W_sleeve = W_s
 

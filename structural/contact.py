@@ -44,6 +44,14 @@ Forces
     interpolation reproduces linear fields (``sum_i B_si d_i = d_s``), this moment is also
     the one the springs' energy gives, so momentum, angular momentum and work all balance.
     Friction acts on the pile axis, so it carries no moment about the reference point.
+
+Packed form (the step loop's)
+    On ``y = [u_x, u_y, w, u_s, rot_s]`` (pile nodes' lateral and axial displacements, the
+    sleeve's displacement and rotation) the segment relative displacements are one product
+    ``r = R y`` and all forces ``p = [q_x, q_y, q_z, F, M] = G f`` one more, with ``G`` the
+    rows above (``R^T`` to round-off: partition of unity and linear reproduction), so a
+    law evaluation is a dozen array calls on preallocated buffers
+    (:meth:`ContactLaw.evaluate_packed`).
 """
 
 from __future__ import annotations
@@ -56,7 +64,7 @@ import numpy as np
 
 from .checks import SpecError, fail, finite, non_negative, positive
 
-__all__ = ["ContactSpec", "ContactLaw", "ContactState", "lagrange_basis", "segment_bounds", "MODES"]
+__all__ = ["ContactSpec", "ContactLaw", "ContactState", "ContactBuffers", "lagrange_basis", "segment_bounds", "MODES"]
 
 MODES = ("radial", "one_sided")
 
@@ -148,6 +156,25 @@ class ContactLaw:
         a = math.radians(spec.azimuth_deg)
         self.normal = (math.cos(a), math.sin(a))
         self.radial = spec.mode == "radial"
+        # the packed form (module notes): r = R y, p = G f on y = [u_x, u_y, w, u_s, rot_s]
+        n, S = d.size, self.lengths.size
+        c, ones, Bd = self.centroids, self.B.sum(axis=1), self.B @ d
+        R = np.zeros((2 * S, 3 * n + 6))
+        R[:S, :n] = self.B
+        R[S:, n:2 * n] = self.B
+        R[:S, 3 * n] = -1.0
+        R[S:, 3 * n + 1] = -1.0
+        R[:S, 3 * n + 4] = -c
+        R[S:, 3 * n + 3] = c
+        G = np.zeros((3 * n + 6, 2 * S))
+        G[:n, :S] = self.B.T
+        G[n:2 * n, S:] = self.B.T
+        G[3 * n, :S] = -ones
+        G[3 * n + 1, S:] = -ones
+        G[3 * n + 3, S:] = Bd
+        G[3 * n + 4, :S] = -Bd
+        self.R, self.G = R, G
+        self._neg_k = -self.k_seg
 
     @property
     def n_segments(self) -> int:
@@ -160,6 +187,58 @@ class ContactLaw:
         r_y = self.B @ u_y - (u_s[1] - rot_s[0] * c)
         return r_x, r_y
 
+    def buffers(self) -> "ContactBuffers":
+        """Work arrays for :meth:`evaluate_packed` (one set per state kept)."""
+        return ContactBuffers(self.depths.size, self.n_segments)
+
+    def evaluate_packed(self, y: np.ndarray, v_z: np.ndarray | None, v_s: np.ndarray | None,
+                        buf: "ContactBuffers", r0: np.ndarray | None = None) -> float:
+        """The law on the packed displacements ``y = [u_x, u_y, w, u_s, rot_s]`` (3n + 6),
+        written into ``buf``: ``buf.p = [q_x, q_y, q_z, F_sleeve, M_sleeve]``, ``buf.f_n``
+        (segment normal forces), ``buf.active``; returns the spring energy.  ``r0``: a
+        relative displacement subtracted (the sleeve position at which the pile sits
+        centred, ``R y_ref``).  The same law as :meth:`evaluate`, in a dozen array calls."""
+        spec = self.spec
+        r, f, pen, p = buf.r, buf.f, buf.pen, buf.p
+        np.dot(self.R, y, out=r)
+        if r0 is not None:
+            r -= r0
+        r_x, r_y = buf.r2
+        g = spec.clearance
+        if self.radial:
+            np.hypot(r_x, r_y, out=buf.rho)
+            if g == 0.0:  # a linear spring in both planes: scale = pen / rho = 1
+                pen[...] = buf.rho
+                np.multiply(buf.r2, self._neg_k, out=buf.f2)
+            else:
+                np.subtract(buf.rho, g, out=pen)
+                np.maximum(pen, 0.0, out=pen)
+                # pen / rho -> 1 as rho -> 0 when g = 0; the product with r stays continuous
+                scale = buf.scale
+                scale[...] = 0.0
+                np.divide(pen, buf.rho, out=scale, where=buf.rho > 0.0)
+                np.multiply(buf.r2, self._neg_k * scale, out=buf.f2)
+        else:
+            nx, ny = self.normal
+            np.multiply(r_x, nx, out=pen)
+            pen += ny * r_y
+            pen -= g
+            np.maximum(pen, 0.0, out=pen)
+            kp = self._neg_k * pen
+            np.multiply(kp, nx, out=buf.f2[0])
+            np.multiply(kp, ny, out=buf.f2[1])
+        np.multiply(self.k_seg, pen, out=buf.f_n)
+        np.dot(self.G, f, out=p)
+        n = self.depths.size
+        if spec.friction > 0.0 and v_z is not None:
+            v_rel = self.B @ v_z - (0.0 if v_s is None else v_s[2])
+            f_z = -spec.friction * buf.f_n * np.tanh(v_rel / spec.friction_velocity)
+            q_z = buf.q_z
+            np.dot(self.B.T, f_z, out=q_z)
+            p[3 * n + 2] = -q_z.sum()
+        np.greater(pen, 0.0, out=buf.active)
+        return 0.5 * float(buf.f_n @ pen)
+
     def evaluate(
         self,
         u_x: np.ndarray,
@@ -170,34 +249,45 @@ class ContactLaw:
         v_s: np.ndarray | None = None,
     ) -> ContactState:
         """Forces for pile node displacements ``u_x, u_y`` and sleeve motion ``u_s, rot_s`` (3,)."""
-        spec = self.spec
-        r_x, r_y = self.relative(u_x, u_y, u_s, rot_s)
-        g = spec.clearance
-        if self.radial:
-            rho = np.hypot(r_x, r_y)
-            pen = np.maximum(rho - g, 0.0)
-            # pen / rho -> 1 as rho -> 0 when g = 0; the product with r stays continuous
-            scale = np.divide(pen, rho, out=np.zeros_like(rho), where=rho > 0.0)
-            f_x = -self.k_seg * scale * r_x
-            f_y = -self.k_seg * scale * r_y
-        else:
-            nx, ny = self.normal
-            pen = np.maximum(nx * r_x + ny * r_y - g, 0.0)
-            f_x = -self.k_seg * pen * nx
-            f_y = -self.k_seg * pen * ny
-        f_n = self.k_seg * pen
-        q_x = self.B.T @ f_x
-        q_y = self.B.T @ f_y
-        if spec.friction > 0.0 and v_z is not None:
-            v_rel = self.B @ v_z - (0.0 if v_s is None else v_s[2])
-            f_z = -spec.friction * f_n * np.tanh(v_rel / spec.friction_velocity)
-            q_z = self.B.T @ f_z
-        else:
-            q_z = np.zeros_like(q_x)
-        d = self.depths
-        F = -np.array([q_x.sum(), q_y.sum(), q_z.sum()])
-        M = np.array([d @ q_y, -(d @ q_x), 0.0])
+        n = self.depths.size
+        y = np.concatenate([u_x, u_y, np.zeros(n), u_s, rot_s]).astype(float)
+        buf = self.buffers()
+        energy = self.evaluate_packed(y, v_z, v_s, buf)
         return ContactState(
-            q_x=q_x, q_y=q_y, q_z=q_z, F_sleeve=F, M_sleeve=M,
-            active=(pen > 0.0).astype(float), f_segment=f_n, energy=float(0.5 * np.sum(self.k_seg * pen**2)),
+            q_x=buf.q_x.copy(), q_y=buf.q_y.copy(), q_z=buf.q_z.copy(), F_sleeve=buf.F.copy(), M_sleeve=buf.M.copy(),
+            active=buf.active.copy(), f_segment=buf.f_n.copy(), energy=energy,
         )
+
+
+class ContactBuffers:
+    """The arrays :meth:`ContactLaw.evaluate_packed` writes (``n`` nodes, ``S`` segments), and
+    named views of them: ``p`` = [q_x, q_y, q_z (n each), F (3), M (3)]; ``y`` the packed
+    displacements (for the caller: the work of ``p`` over ``y``)."""
+
+    _BASES = ("y", "r", "f", "rho", "pen", "scale", "f_n", "active", "p", "dp", "dy")
+
+    def __init__(self, n: int, S: int):
+        self.n, self.S = n, S
+        self.y = np.zeros(3 * n + 6)
+        self.r = np.zeros(2 * S)
+        self.f = np.zeros(2 * S)
+        self.rho, self.pen, self.scale = np.zeros(S), np.zeros(S), np.zeros(S)
+        self.f_n, self.active = np.zeros(S), np.zeros(S)
+        self.p = np.zeros(3 * n + 6)
+        self.dp, self.dy = np.zeros(3 * n + 6), np.zeros(3 * n + 6)
+        self._views()
+
+    def _views(self) -> None:
+        n, S = self.n, self.S
+        self.r2 = self.r.reshape(2, S)
+        self.f2 = self.f.reshape(2, S)
+        self.q_x, self.q_y, self.q_z = self.p[:n], self.p[n:2 * n], self.p[2 * n:3 * n]
+        self.F, self.M = self.p[3 * n:3 * n + 3], self.p[3 * n + 3:]
+
+    # copies (a component's get_state) keep the views views of their own copied arrays
+    def __getstate__(self) -> dict:
+        return {"n": self.n, "S": self.S, **{k: getattr(self, k) for k in self._BASES}}
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._views()
