@@ -14,6 +14,7 @@ from components.contact import Contact
 from components.hammer import Hammer
 from components.pile import Pile, hammer_lateral_parameters
 from components.template import Template
+from tests.energy_parts import away_from_hammer_events
 from cosim.system import System
 from scenarios import britannia as B
 from scenarios.single_blow import connect_hammer_pile
@@ -157,13 +158,9 @@ def test_energy_closes_without_damping(undamped):
     assert np.max(np.abs(mism["contact-template (F, M_sleeve)"])) / E0 < 1e-6
     # between the steps where a hammer spring opens or closes the balance drifts by under
     # 1e-9 of the blow per step (measured 4.5e-10, falling as h^2)
-    flags = np.array([r[f"hammer.{k}"] for k in ("contact_ram_anvil", "contact_casing_anvil",
-                                                 "contact_anvil_follower")]).T
-    changed = np.nonzero(np.any(flags[1:] != flags[:-1], axis=1))[0]
-    near = np.zeros(len(bal) - 1, bool)
-    for j in changed:
-        near[max(0, j - 2): j + 3] = True
-    assert np.max(np.abs(np.diff(bal)[~near])) / E0 < 1e-9
+    away, events = away_from_hammer_events(r)
+    assert 0 < events < 100
+    assert np.max(np.abs(np.diff(bal)[away])) / E0 < 1e-9
 
 
 def test_energy_closure_converges_and_meets_0_1_percent(undamped):

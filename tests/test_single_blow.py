@@ -9,6 +9,7 @@ from scipy.signal import find_peaks
 from cosim import Result
 from cosim.cli import main
 from scenarios import single_blow
+from tests.energy_parts import away_from_hammer_events
 from scenarios.single_blow import BAND_HZ, SCENARIO, energy_balance, first_blow_spectrum
 
 
@@ -64,14 +65,9 @@ def test_energy_closes(cosim_run):
     assert np.max(np.abs(r["hammer.W_follower"] - r["pile.W_F_head"])) <= 1e-12 * e0
     # away from the steps where a hammer spring opens or closes the balance is constant to
     # round-off (measured 4e-13 of the blow per step)
-    flags = np.array([r[f"hammer.{k}"] for k in ("contact_ram_anvil", "contact_casing_anvil",
-                                                 "contact_anvil_follower")]).T
-    changed = np.nonzero(np.any(flags[1:] != flags[:-1], axis=1))[0]
-    near = np.zeros(len(balance) - 1, bool)
-    for j in changed:
-        near[max(0, j - 2): j + 3] = True
-    assert 0 < len(changed) < 100
-    assert np.max(np.abs(np.diff(balance)[~near])) < 1e-11 * e0
+    away, events = away_from_hammer_events(r)
+    assert 0 < events < 100
+    assert np.max(np.abs(np.diff(balance)[away])) < 1e-11 * e0
     assert 0.8 * e0 < r["hammer.W_follower"][-1] < e0  # most of the blow enters the pile
     assert r["pile.W_damp_axial"][-1] > 0.8 * r["hammer.W_follower"][-1]  # radiated into the soil
 
