@@ -50,7 +50,7 @@ def kernel_times(m, h: float, n: int, repeat: int) -> tuple[float, float]:
     ax, lat = m.axial, m.lateral
     q = np.zeros(len(m.sleeve_index))
     nn = m.n_nodes
-    args = (h, 1e5, 1e3, 0.0, q, q, m.sleeve_nodes.start, m.energies, ax.kernel_constants(h), lat.kernel_constants(h),
+    args = (h, 1e5, 1e3, 0.0, q, q, q, m.sleeve_nodes.start, m.energies, ax.kernel_constants(h), lat.kernel_constants(h),
             np.empty(nn), np.empty((nn, 2)), m.f_grav_ax, np.ascontiguousarray(m.f_grav_lat),
             ax.w.copy(), ax.w_prev.copy(), ax.v_half.copy(), lat.w.copy(), lat.w_prev.copy(), lat.v_half.copy(),
             np.empty((4, nn)), np.empty((4, nn, 2)), np.empty(nn), np.empty((nn, 2)))
@@ -62,10 +62,10 @@ def kernel_times(m, h: float, n: int, repeat: int) -> tuple[float, float]:
     @numba.njit
     def loop(steps, args):
         # the state advances in place here: the same arithmetic, no allocation, no Python
-        (h, F, Qx, Qy, qx, qy, s0, en, Cax, Clat, fax, flat, gax, glat, w, wp, v, u, up, vu, oax, olat, tax, tlat) = args
+        (h, F, Qx, Qy, qx, qy, qz, s0, en, Cax, Clat, fax, flat, gax, glat, w, wp, v, u, up, vu, oax, olat, tax, tlat) = args
         s = 0.0
         for _ in range(steps):
-            e = kernels.pile_step(h, F, Qx, Qy, qx, qy, s0, en, Cax, Clat, fax, flat, gax, glat, w, wp, v, u, up, vu,
+            e = kernels.pile_step(h, F, Qx, Qy, qx, qy, qz, s0, en, Cax, Clat, fax, flat, gax, glat, w, wp, v, u, up, vu,
                                   oax, olat, tax, tlat)
             wp[:] = w
             w[:] = oax[0]

@@ -182,8 +182,11 @@ class Contact(Component):
         self._W = (self.W_pile, self.W_sleeve)
 
 
-def pile_connections(pile: str = "pile", contact: str = "contact", template: str | None = "template") -> list[tuple[str, str]]:
-    """The ``(source, target)`` pairs that wire a contact between a pile and a template sleeve."""
+def pile_connections(pile: str = "pile", contact: str = "contact", template: str | None = "template",
+                     friction: bool = False) -> list[tuple[str, str]]:
+    """The ``(source, target)`` pairs that wire a contact between a pile and a template sleeve;
+    with ``friction`` also the axial ones (``pile.w_sleeve_z, v_sleeve_z -> contact.w_pile,
+    v_pile_z``, ``contact.q_pile_z -> pile.q_sleeve_z``) the contact's friction needs."""
     pairs = [
         (f"{pile}.u_sleeve_x", f"{contact}.u_pile_x"),
         (f"{pile}.u_sleeve_y", f"{contact}.u_pile_y"),
@@ -192,6 +195,12 @@ def pile_connections(pile: str = "pile", contact: str = "contact", template: str
         (f"{contact}.q_pile_x", f"{pile}.q_sleeve_x"),
         (f"{contact}.q_pile_y", f"{pile}.q_sleeve_y"),
     ]
+    if friction:
+        pairs += [
+            (f"{pile}.w_sleeve_z", f"{contact}.w_pile"),
+            (f"{pile}.v_sleeve_z", f"{contact}.v_pile_z"),
+            (f"{contact}.q_pile_z", f"{pile}.q_sleeve_z"),
+        ]
     if template is not None:
         pairs += [(f"{template}.{p}", f"{contact}.{p}") for p in ("u_sleeve", "rot_sleeve", "v_sleeve", "omega_sleeve")]
         pairs += [(f"{contact}.F_sleeve", f"{template}.F_sleeve"), (f"{contact}.M_sleeve", f"{template}.M_sleeve")]

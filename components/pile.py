@@ -13,7 +13,7 @@ positive (a compressive ``F_head`` pushes down and is positive); lateral displac
 ``u`` along x and y.
 
 Initialisation: :meth:`Pile.initialise` solves the static equilibrium ``K w = f`` under the
-current inputs (gravity, ``F_head``, ``Q_head``, ``q_sleeve``; soil springs and tip hold the
+current inputs (gravity, ``F_head``, ``Q_head``, ``q_sleeve_x/y/z``; soil springs and tip hold the
 pile) so nothing moves until the blow arrives.  Without soil support (``soil_G = 0``) the
 static problem is singular and the pile starts undeformed at rest instead.
 
@@ -180,6 +180,7 @@ class Pile(Component):
     Q_head_y: float = input_port(0.0, unit="N", description="lateral force on the follower top along y")
     q_sleeve_x: np.ndarray = input_port(0.0, unit="N", description="sleeve forces on the sleeve nodes along x", shape=lambda self: (_n_sleeve(self),))
     q_sleeve_y: np.ndarray = input_port(0.0, unit="N", description="sleeve forces on the sleeve nodes along y", shape=lambda self: (_n_sleeve(self),))
+    q_sleeve_z: np.ndarray = input_port(0.0, unit="N", description="axial sleeve forces (friction) on the sleeve nodes, down positive", shape=lambda self: (_n_sleeve(self),))
 
     # ---------------------------------------------------------------- outputs
     w_head: float = output_port(0.0, unit="m", description="axial displacement of the follower top (down positive)")
@@ -190,6 +191,8 @@ class Pile(Component):
     u_sleeve_y: np.ndarray = output_port(0.0, unit="m", description="y displacement of the sleeve nodes", shape=lambda self: (_n_sleeve(self),))
     du_sleeve_x: np.ndarray = output_port(0.0, unit="m/s", description="x velocity of the sleeve nodes", shape=lambda self: (_n_sleeve(self),))
     du_sleeve_y: np.ndarray = output_port(0.0, unit="m/s", description="y velocity of the sleeve nodes", shape=lambda self: (_n_sleeve(self),))
+    w_sleeve_z: np.ndarray = output_port(0.0, unit="m", description="axial displacement of the sleeve nodes (down positive)", shape=lambda self: (_n_sleeve(self),))
+    v_sleeve_z: np.ndarray = output_port(0.0, unit="m/s", description="axial velocity of the sleeve nodes (down positive)", shape=lambda self: (_n_sleeve(self),))
     z_sleeve: np.ndarray = output_port(0.0, unit="m", description="z of the sleeve nodes below the follower top (constant)", shape=lambda self: (_n_sleeve(self),))
     z_mudline: float = output_port(0.0, unit="m", description="z of the mudline below the follower top (constant)")
     N_head: float = output_port(0.0, unit="N", description="normal force at the pile head (first pile element), compression positive")
@@ -197,14 +200,14 @@ class Pile(Component):
     E_kin_axial: float = output_port(0.0, unit="J", description="axial kinetic energy (at t_n - h/2)")
     E_strain_axial: float = output_port(0.0, unit="J", description="axial strain energy incl. soil and tip springs (1/2 w_{n-1} K w_n)")
     W_damp_axial: float = output_port(0.0, unit="J", description="work dissipated by the axial soil dashpots")
-    W_ext_axial: float = output_port(0.0, unit="J", description="work of F_head and gravity on the axial motion")
+    W_ext_axial: float = output_port(0.0, unit="J", description="work of F_head, q_sleeve_z and gravity on the axial motion")
     W_F_head: float = output_port(0.0, unit="J", description="work of F_head")
     E_kin_lateral: float = output_port(0.0, unit="J", description="lateral kinetic energy, x and y (at t_n - h/2)")
     E_strain_lateral: float = output_port(0.0, unit="J", description="lateral strain energy incl. soil springs, x and y")
     W_damp_lateral: float = output_port(0.0, unit="J", description="work dissipated by the lateral soil dashpots")
     W_ext_lateral: float = output_port(0.0, unit="J", description="work of Q_head, q_sleeve and lateral gravity")
     W_Q_head: float = output_port(0.0, unit="J", description="work of Q_head_x and Q_head_y")
-    W_sleeve: float = output_port(0.0, unit="J", description="work of the sleeve forces q_sleeve_x, q_sleeve_y on the pile")
+    W_sleeve: float = output_port(0.0, unit="J", description="work of the sleeve forces q_sleeve_x, q_sleeve_y, q_sleeve_z on the pile")
     w_field: np.ndarray = output_port(0.0, unit="m", description="axial displacement of all nodes", shape=lambda self: (_n_nodes(self),))
     u_field_x: np.ndarray = output_port(0.0, unit="m", description="x displacement of all nodes", shape=lambda self: (_n_nodes(self),))
     u_field_y: np.ndarray = output_port(0.0, unit="m", description="y displacement of all nodes", shape=lambda self: (_n_nodes(self),))
@@ -264,19 +267,23 @@ class Pile(Component):
 
     def initialise(self) -> None:
         if self.static_init:
-            self.model.static_equilibrium(self.F_head, self.Q_head_x, self.Q_head_y, self.q_sleeve_x, self.q_sleeve_y)
+            self._static()
         self._publish()
+
+    def _static(self) -> None:
+        self.model.static_equilibrium(self.F_head, self.Q_head_x, self.Q_head_y, self.q_sleeve_x, self.q_sleeve_y,
+                                      self.q_sleeve_z)
 
     def static_solve(self) -> None:
         """Static equilibrium under the current inputs, at rest (coupled static start)."""
-        self.model.static_equilibrium(self.F_head, self.Q_head_x, self.Q_head_y, self.q_sleeve_x, self.q_sleeve_y)
+        self._static()
         self._publish()
 
     def max_step(self) -> float:
         return self.model.max_step()
 
     def do_step(self, t: float, h: float) -> None:
-        self.model.step(h, self.F_head, self.Q_head_x, self.Q_head_y, self.q_sleeve_x, self.q_sleeve_y)
+        self.model.step(h, self.F_head, self.Q_head_x, self.Q_head_y, self.q_sleeve_x, self.q_sleeve_y, self.q_sleeve_z)
         self._publish()
 
     def _publish(self) -> None:
@@ -287,12 +294,14 @@ class Pile(Component):
         bufs = getattr(self, "_out_buffers", None)
         if bufs is None or bufs[0] is not m:
             ns = len(m.sleeve_index)
-            bufs = self._out_buffers = (m, np.zeros((ns, 2)), np.zeros((ns, 2)), np.zeros(3), np.zeros(m.n_nodes - 1))
+            bufs = self._out_buffers = (m, np.zeros((ns, 2)), np.zeros((ns, 2)), np.zeros(3), np.zeros(m.n_nodes - 1),
+                                        np.zeros(ns), np.zeros(ns))
             self.u_sleeve_x, self.u_sleeve_y = bufs[1][:, 0], bufs[1][:, 1]
             self.du_sleeve_x, self.du_sleeve_y = bufs[2][:, 0], bufs[2][:, 1]
             self.N_gauge = bufs[3]
             self.e_strain_axial = bufs[4]
-        self.v_head, self.N_head = m.outputs(self._gauges, bufs[1], bufs[2], bufs[3], bufs[4])
+            self.w_sleeve_z, self.v_sleeve_z = bufs[5], bufs[6]
+        self.v_head, self.N_head = m.outputs(self._gauges, bufs[1], bufs[2], bufs[3], bufs[4], bufs[5], bufs[6])
         ax, lat = m.axial, m.lateral
         w, u = ax.w, lat.w
         self.w_head = float(w[0])

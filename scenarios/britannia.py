@@ -23,7 +23,9 @@ Options (``cosim run britannia -p name=value``): ``penetration`` (m; 40 or 50.5)
 the SP2 accelerometer, thesis Fig. 4.5), ``K`` (N/m, total interaction stiffness; default
 the shell model's quasi-static 0.214 GN/m, the thesis's 2.1 GN/m is ``STIFFNESS_CASES
 ["thesis"]``), ``E_blow``, ``k_A``, ``alpha_deg`` as in the single blow, ``damping`` (soil
-dashpots; the template is undamped by default) and ``static_start``.
+dashpots; the template is undamped by default), ``static_start`` and ``friction`` (vertical
+Coulomb coefficient between pile and sleeve, default 0 = off; when positive the pile's axial
+sleeve motion and the contact's friction force are wired, otherwise those ports are left free).
 """
 
 from __future__ import annotations
@@ -85,6 +87,7 @@ def build(
     alpha_deg: float = 1.0,
     damping: bool = True,
     static_start: bool = True,
+    friction: float = 0.0,
     replace: dict[str, Any] | None = None,
 ) -> System:
     """The coupled system; ``replace`` maps component names ("hammer", "pile", "contact",
@@ -95,16 +98,19 @@ def build(
                 shaft_damping=bool(damping), **hammer_lateral_parameters(hammer.lateral_properties()))
     template = Template()
     ref = self_weight_sleeve_position(template)
-    contact = Contact.for_pile(pile, K=K, u_sleeve_ref=ref[:3], rot_sleeve_ref=ref[3:])
+    contact = Contact.for_pile(pile, K=K, u_sleeve_ref=ref[:3], rot_sleeve_ref=ref[3:], friction=float(friction))
     system = System("britannia")
     parts = {"pile": pile, "hammer": hammer, "contact": contact, "template": template}
     parts.update(replace or {})
     for name, comp in parts.items():
         system.add(name, comp)
     connect_hammer_pile(system)
-    for src, dst in pile_connections("pile", "contact", "template"):
+    with_friction = float(friction) > 0.0
+    for src, dst in pile_connections("pile", "contact", "template", friction=with_friction):
         system.connect(src, dst)
-    system.leave_free("contact.w_pile", "contact.v_pile_z", reason="no friction in the sleeve (friction = 0)")
+    if not with_friction:
+        system.leave_free("contact.w_pile", "contact.v_pile_z", "pile.q_sleeve_z",
+                          reason="no friction in the sleeve (friction = 0)")
     if static_start:
         # atol: a load case that is zero by symmetry converges to round-off, not to a relative tolerance
         system.initialise_statically(method="newton", tol=1e-10, atol=1e-12)
@@ -441,6 +447,7 @@ SCENARIO = Scenario(
     plot=plot,
     key_numbers=key_numbers,
     options={"penetration": 40.0, "inclination_deg": 1.0, "azimuth_deg": 0.0, "K": STIFFNESS_CASES["shell"],
-             "E_blow": 24e3, "k_A": 57.8e9, "alpha_deg": 1.0, "damping": True, "static_start": True},
+             "E_blow": 24e3, "k_A": 57.8e9, "alpha_deg": 1.0, "damping": True, "static_start": True,
+             "friction": 0.0},
     default=True,
 )

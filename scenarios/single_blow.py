@@ -60,12 +60,12 @@ def build(
     free = "no template or contact in this scenario: the pile stands free of its sleeve"
     if monolithic:
         system.add("mono", HammerPile(hammer, pile))
-        system.leave_free("mono.pile.q_sleeve_x", "mono.pile.q_sleeve_y", reason=free)
+        system.leave_free("mono.pile.q_sleeve_x", "mono.pile.q_sleeve_y", "mono.pile.q_sleeve_z", reason=free)
         return system
     system.add("pile", pile)
     system.add("hammer", hammer)
     connect_hammer_pile(system)
-    system.leave_free("pile.q_sleeve_x", "pile.q_sleeve_y", reason=free)
+    system.leave_free("pile.q_sleeve_x", "pile.q_sleeve_y", "pile.q_sleeve_z", reason=free)
     return system
 
 

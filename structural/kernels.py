@@ -171,12 +171,13 @@ def cd_step_any(h, f, w, w_prev, v, C, energies, out, tmp):
 
 
 @_jit
-def pile_step(h, F_head, Q_x, Q_y, q_x, q_y, s0, energies, C_ax, C_lat, f_ax, f_lat, g_ax, g_lat,
+def pile_step(h, F_head, Q_x, Q_y, q_x, q_y, q_z, s0, energies, C_ax, C_lat, f_ax, f_lat, g_ax, g_lat,
               w, w_prev, v, u, u_prev, vu, out_ax, out_lat, tmp_ax, tmp_lat):
     """A whole pile step in one call: the loads (gravity ``g``, ``F_head`` on node 0,
-    ``Q`` on node 0, sleeve forces ``q`` on nodes ``s0 ..``, written to ``f_ax``, ``f_lat``),
-    the axial and the lateral :func:`cd_step` and the works of ``F_head``, ``Q`` and ``q``.
-    Returns the axial and the lateral energies (4 + 4) and the three works' increments."""
+    ``Q`` on node 0, sleeve forces ``q_x, q_y`` (lateral) and ``q_z`` (axial) on nodes
+    ``s0 ..``, written to ``f_ax``, ``f_lat``), the axial and the lateral :func:`cd_step` and
+    the works of ``F_head``, ``Q`` and ``q`` (x, y and z together).  Returns the axial and the
+    lateral energies (4 + 4) and the three works' increments."""
     n = g_ax.shape[0]
     for i in range(n):
         f_ax[i] = g_ax[i]
@@ -187,6 +188,7 @@ def pile_step(h, F_head, Q_x, Q_y, q_x, q_y, s0, energies, C_ax, C_lat, f_ax, f_
     f_lat[0, 1] += Q_y
     ns = q_x.shape[0]
     for i in range(ns):
+        f_ax[s0 + i] += q_z[i]
         f_lat[s0 + i, 0] += q_x[i]
         f_lat[s0 + i, 1] += q_y[i]
     ea = cd_step_any(h, f_ax, w, w_prev, v, C_ax, energies, out_ax, tmp_ax)
@@ -197,19 +199,25 @@ def pile_step(h, F_head, Q_x, Q_y, q_x, q_y, s0, energies, C_ax, C_lat, f_ax, f_
         du = out_lat[3]
         dW_F = F_head * dw[0]
         dW_Q = Q_x * du[0, 0] + Q_y * du[0, 1]
+        dW_z = 0.0
         for i in range(ns):
             dW_s += q_x[i] * du[s0 + i, 0] + q_y[i] * du[s0 + i, 1]
+            dW_z += q_z[i] * dw[s0 + i]
+        dW_s += dW_z
     return ea[0], ea[1], ea[2], ea[3], el[0], el[1], el[2], el[3], dW_F, dW_Q, dW_s
 
 
 @_jit
-def pile_outputs(w, v, vp, u, vu, vup, s0, EA_e, dz, i_head, gauges, u_s, du_s, N_g, e_ax):
-    """The pile's derived outputs in one call: sleeve displacements ``u_s`` and velocities
-    ``du_s`` (ns, 2) of nodes ``s0 ..``, gauge forces ``N_g``, axial strain energy per metre
-    ``e_ax``; returns (head velocity, head normal force).  Velocities are the state-only
-    estimate ``(3 v_{n-1/2} - v_{n-3/2}) / 2``; forces ``-EA (w_{e+1} - w_e) / dz``."""
+def pile_outputs(w, v, vp, u, vu, vup, s0, EA_e, dz, i_head, gauges, u_s, du_s, N_g, e_ax, w_s, dw_s):
+    """The pile's derived outputs in one call: lateral sleeve displacements ``u_s`` and
+    velocities ``du_s`` (ns, 2) and axial ones ``w_s``, ``dw_s`` (ns,) of nodes ``s0 ..``,
+    gauge forces ``N_g``, axial strain energy per metre ``e_ax``; returns (head velocity,
+    head normal force).  Velocities are the state-only estimate
+    ``(3 v_{n-1/2} - v_{n-3/2}) / 2``; forces ``-EA (w_{e+1} - w_e) / dz``."""
     ns = u_s.shape[0]
     for i in range(ns):
+        w_s[i] = w[s0 + i]
+        dw_s[i] = 1.5 * v[s0 + i] - 0.5 * vp[s0 + i]
         for j in range(2):
             u_s[i, j] = u[s0 + i, j]
             du_s[i, j] = 1.5 * vu[s0 + i, j] - 0.5 * vup[s0 + i, j]

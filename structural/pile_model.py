@@ -16,7 +16,8 @@ Axial: a Rayleigh-Love rod (:mod:`structural.rods`, eq. 3.1-3.6, B.7-B.27) plus
       ``[z_n - dz/2, z_n + dz/2]`` below the mudline; tip disk (eq. 3.59) on the last node;
     * loads: ``F_head`` on node 0 (positive down = compression), gravity along the axis
       ``(rho A - rho_w A [submerged]) g cos(inclination)`` per metre (buoyancy as reduced
-      weight; eq. 3.1's ``rho A g``).
+      weight; eq. 3.1's ``rho A g``), and axial sleeve forces ``q_z`` on the sleeve nodes
+      (pile-sleeve friction, down positive).
 
 Lateral, each horizontal plane: a Rayleigh beam (:mod:`structural.beams`, eq. 3.7-3.16) plus
     * added mass on the part in water: ``C_a rho_w pi D^2/4`` outside plus
@@ -297,6 +298,7 @@ class PileModel:
             self._tmp_ax = np.empty(n)
             self._tmp_lat = np.empty((n, 2))
             self._g_lat = np.ascontiguousarray(self.f_grav_lat)
+        self._q_zero = np.zeros(len(idx))
         self.reset()
 
     # ------------------------------------------------------------------ matrices
@@ -336,10 +338,14 @@ class PileModel:
     W_ext_lat = property(lambda self: self.lateral.W_ext)
     W_damp_lat = property(lambda self: self.lateral.W_damp)
 
-    def loads(self, F_head: float, Q_x: float, Q_y: float, q_x: np.ndarray, q_y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """External nodal loads (axial (N+1,), lateral (N+1, 2)) for given inputs."""
+    def loads(self, F_head: float, Q_x: float, Q_y: float, q_x: np.ndarray, q_y: np.ndarray,
+              q_z: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """External nodal loads (axial (N+1,), lateral (N+1, 2)) for given inputs; ``q_z``
+        (axial sleeve forces, down positive; default none) on the sleeve nodes."""
         f = self.f_grav_ax.copy()
         f[0] += F_head
+        if q_z is not None:
+            f[self.sleeve_nodes] += q_z
         fl = self.f_grav_lat.copy()
         fl[0, 0] += Q_x
         fl[0, 1] += Q_y
@@ -347,13 +353,14 @@ class PileModel:
         fl[self.sleeve_nodes, 1] += q_y
         return f, fl
 
-    def static_equilibrium(self, F_head: float, Q_x: float, Q_y: float, q_x: np.ndarray, q_y: np.ndarray) -> None:
+    def static_equilibrium(self, F_head: float, Q_x: float, Q_y: float, q_x: np.ndarray, q_y: np.ndarray,
+                           q_z: np.ndarray | None = None) -> None:
         """Settle into static equilibrium ``K w = f`` under the given inputs, at rest.
 
         A direction without soil support (``G = 0`` or no soil nodes) has a singular
         ``K``; it starts undeformed instead (its loads then act dynamically from t0).
         """
-        f, fl = self.loads(F_head, Q_x, Q_y, q_x, q_y)
+        f, fl = self.loads(F_head, Q_x, Q_y, q_x, q_y, q_z)
         w0 = spla.spsolve(self.K_ax.tocsc(), f) if self.axial_supported else None
         u0 = None
         if self.lateral_supported:
@@ -361,13 +368,16 @@ class PileModel:
             u0 = np.column_stack([lu.solve(fl[:, 0]), lu.solve(fl[:, 1])])
         self.reset(w0, u0)
 
-    def step(self, h: float, F_head: float, Q_x: float, Q_y: float, q_x: np.ndarray, q_y: np.ndarray) -> None:
-        """Advance from t_n to t_n + h with the inputs held at their t_n values."""
+    def step(self, h: float, F_head: float, Q_x: float, Q_y: float, q_x: np.ndarray, q_y: np.ndarray,
+             q_z: np.ndarray | None = None) -> None:
+        """Advance from t_n to t_n + h with the inputs held at their t_n values (``q_z``: axial
+        sleeve forces, default none).  ``W_sleeve`` accumulates the work of ``q_x, q_y, q_z``."""
         if self.kernel:
             ax, lat = self.axial, self.lateral
             out_ax = np.empty((4, self.n_nodes))
             out_lat = np.empty((4, self.n_nodes, 2))
-            e = kernels.pile_step(h, F_head, Q_x, Q_y, q_x, q_y, self.sleeve_nodes.start, self.energies,
+            qz = self._q_zero if q_z is None else np.ascontiguousarray(q_z, dtype=float)
+            e = kernels.pile_step(h, F_head, Q_x, Q_y, q_x, q_y, qz, self.sleeve_nodes.start, self.energies,
                                   ax.kernel_constants(h), lat.kernel_constants(h), self._f_ax, self._f_lat,
                                   self.f_grav_ax, self._g_lat, ax.w, ax.w_prev, ax.v_half, lat.w, lat.w_prev,
                                   lat.v_half, out_ax, out_lat, self._tmp_ax, self._tmp_lat)
@@ -378,7 +388,7 @@ class PileModel:
                 self.W_Q_head += e[9]
                 self.W_sleeve += e[10]
             return
-        f, fl = self.loads(F_head, Q_x, Q_y, q_x, q_y)
+        f, fl = self.loads(F_head, Q_x, Q_y, q_x, q_y, q_z)
         self.axial.step(h, f)
         self.lateral.step(h, fl)
         if self.energies:
@@ -387,6 +397,8 @@ class PileModel:
             self.W_F_head += F_head * dw[0]
             self.W_Q_head += Q_x * du[0, 0] + Q_y * du[0, 1]
             self.W_sleeve += float(q_x @ du[sn, 0] + q_y @ du[sn, 1])
+            if q_z is not None:
+                self.W_sleeve += float(q_z @ dw[sn])
 
     # ------------------------------------------------------------------ derived outputs
     # The component publishes exactly these, so an assembled hammer + pile component that
@@ -402,6 +414,16 @@ class PileModel:
         """Axial velocity of the follower top (node 0) at the current time."""
         a = self.axial
         return float(1.5 * a.v_half[0] - 0.5 * a.v_half_prev[0])
+
+    def sleeve_axial_displacement(self) -> np.ndarray:
+        """Axial displacement (n_sleeve,) of the sleeve nodes (down positive)."""
+        return self.w[self.sleeve_nodes]
+
+    def sleeve_axial_velocity(self) -> np.ndarray:
+        """Axial velocity estimate (n_sleeve,) of the sleeve nodes, ``(3 v_{n-1/2} - v_{n-3/2})/2``."""
+        sn = self.sleeve_nodes
+        a = self.axial
+        return 1.5 * a.v_half[sn] - 0.5 * a.v_half_prev[sn]
 
     def sleeve_displacement(self) -> np.ndarray:
         """Lateral displacement (n_sleeve, 2) of the sleeve nodes."""
@@ -436,19 +458,27 @@ class PileModel:
         return np.minimum(e, self.n_nodes - 2)
 
     def outputs(self, gauges: np.ndarray, u_s: np.ndarray, du_s: np.ndarray, N_g: np.ndarray,
-                e_ax: np.ndarray) -> tuple[float, float]:
-        """Fill the derived outputs in place (sleeve displacement and velocity (ns, 2), the
-        forces at the ``gauges`` elements, the strain energy per metre) and return the head
-        velocity and normal force: the values of :meth:`sleeve_displacement`,
-        :meth:`sleeve_velocity`, :meth:`normal_force`, :meth:`strain_energy_density`,
-        :meth:`head_velocity` and :meth:`head_normal_force` in one (compiled) call."""
+                e_ax: np.ndarray, w_s: np.ndarray | None = None, dw_s: np.ndarray | None = None) -> tuple[float, float]:
+        """Fill the derived outputs in place (lateral sleeve displacement and velocity (ns, 2),
+        the forces at the ``gauges`` elements, the strain energy per metre and, if given, the
+        axial sleeve displacement and velocity (ns,)) and return the head velocity and normal
+        force: the values of :meth:`sleeve_displacement`, :meth:`sleeve_velocity`,
+        :meth:`normal_force`, :meth:`strain_energy_density`, :meth:`sleeve_axial_displacement`,
+        :meth:`sleeve_axial_velocity`, :meth:`head_velocity` and :meth:`head_normal_force` in
+        one (compiled) call."""
         a, lat = self.axial, self.lateral
         if kernels.NUMBA:
+            ns = len(self.sleeve_index)
             return kernels.pile_outputs(a.w, a.v_half, a.v_half_prev, lat.w, lat.v_half, lat.v_half_prev,
                                         self.sleeve_nodes.start, self.EA_e, self.dz,
-                                        min(self.i_pile_head, self.n_nodes - 2), gauges, u_s, du_s, N_g, e_ax)
+                                        min(self.i_pile_head, self.n_nodes - 2), gauges, u_s, du_s, N_g, e_ax,
+                                        np.empty(ns) if w_s is None else w_s, np.empty(ns) if dw_s is None else dw_s)
         u_s[...] = self.sleeve_displacement()
         du_s[...] = self.sleeve_velocity()
+        if w_s is not None:
+            w_s[...] = self.sleeve_axial_displacement()
+        if dw_s is not None:
+            dw_s[...] = self.sleeve_axial_velocity()
         N_g[...] = self.normal_force(gauges)
         e_ax[...] = self.strain_energy_density()
         return self.head_velocity(), self.head_normal_force()
