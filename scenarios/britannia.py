@@ -256,6 +256,9 @@ def energy_closure(result: Any) -> np.ndarray:
     template = g("template.E_kin") + g("template.E_strain") + g("template.W_damp") - g("template.W_gravity")
     # the contact's springs store what pile and sleeve lost to them: W_pile + W_sleeve = -dE_spring
     contact = g("contact.E_spring")
+    if float(_param(result, "contact", "friction", 0.0)) > 0.0:
+        # friction dissipates the rest of the work pile and sleeve lost to the contact
+        contact = contact - (g("contact.W_pile") + g("contact.W_sleeve")) - (contact - contact[0])
     # work of the shear Q_head: an applied load from the hammer (not an interface with an energy store)
     return hammer + pile - gravity_pile - g("pile.W_Q_head") + template + contact
 

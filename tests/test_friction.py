@@ -196,8 +196,11 @@ def test_britannia_default_leaves_the_friction_ports_free_and_quiet() -> None:
         warnings.simplefilter("error", UnconnectedInputWarning)
         s = B.build(static_start=False)
         s.run(2e-5, 1e-5, record=["contact.F_sleeve"], progress=False)
-    targets = {c.target for c in s.connections} if hasattr(s, "connections") else set()
-    assert not any("q_sleeve_z" in str(t) for t in targets)
+    wired = [str(c) for c in s.connections]
+    assert len(wired) == 17 and not any("_z" in c for c in wired), wired
+    on = [str(c) for c in B.build(static_start=False, friction=MU).connections]
+    assert sorted(set(on) - set(wired)) == ["contact.q_pile_z -> pile.q_sleeve_z", "pile.v_sleeve_z -> contact.v_pile_z",
+                                            "pile.w_sleeve_z -> contact.w_pile"]
 
 
 def test_britannia_with_friction_loads_the_sleeve_vertically() -> None:
@@ -206,8 +209,8 @@ def test_britannia_with_friction_loads_the_sleeve_vertically() -> None:
     with warnings.catch_warnings():
         warnings.simplefilter("error", UnconnectedInputWarning)
         s = B.build(friction=MU)
-    r = s.run(0.005, 1e-5, record=["contact.F_sleeve", "contact.f_segment", "contact.q_pile_z", "pile.v_sleeve_z",
-                                   "pile.q_sleeve_z"], progress=False)
+    r = s.run(0.005, 1e-5, record=B.RECORD + ["contact.f_segment", "contact.q_pile_z", "pile.v_sleeve_z",
+                                              "pile.q_sleeve_z"], progress=False)
     Fz, v = r["contact.F_sleeve"][:, 2], r["pile.v_sleeve_z"]
     # at rest (static start) friction is zero; it appears once the blow moves the pile axially
     assert abs(Fz[0]) < 1e-6 and np.abs(v[0]).max() < 1e-9
@@ -217,3 +220,13 @@ def test_britannia_with_friction_loads_the_sleeve_vertically() -> None:
     np.testing.assert_allclose(Fz, -r["contact.q_pile_z"].sum(1), rtol=0, atol=1e-12 * np.abs(Fz).max())
     np.testing.assert_array_equal(r["pile.q_sleeve_z"], r["contact.q_pile_z"])
     assert np.all(np.abs(Fz) <= MU * r["contact.f_segment"].sum(1) * (1 + 1e-9) + 1e-9)
+    # friction takes energy out, and the energy balance counts it: the closure at the end is
+    # the frictionless run's (the scheme's own error) to a small part of the dissipated energy
+    loss = -(r["contact.W_pile"] + r["contact.W_sleeve"]) - (r["contact.E_spring"] - r["contact.E_spring"][0])
+    assert loss[-1] > 1.0  # J
+    bal = B.energy_closure(r)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", UnconnectedInputWarning)
+        r0 = B.build().run(0.005, 1e-5, record=B.RECORD, progress=False)
+    bal0 = B.energy_closure(r0)
+    assert abs((bal[-1] - bal[0]) - (bal0[-1] - bal0[0])) < 0.05 * loss[-1]
