@@ -22,7 +22,7 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 
-__all__ = ["NUMBA", "P", "band", "half_bandwidth", "cholesky_band", "band_matvec", "pack", "cd_step", "cd_step_any", "pile_step", "pile_outputs", "pile_axial_sleeve_outputs", "band_solve", "cd_kick", "hammer_monitor", "hammer_contacts", "hammer_evaluate", "hammer_step", "hammer_evaluate_step", "cd_step_diag", "modal_step", "dot", "compiled"]
+__all__ = ["NUMBA", "P", "band", "half_bandwidth", "cholesky_band", "band_matvec", "pack", "cd_step", "cd_step_any", "pile_step", "pile_outputs", "band_solve", "cd_kick", "hammer_monitor", "hammer_contacts", "hammer_evaluate", "hammer_step", "hammer_evaluate_step", "cd_step_diag", "modal_step", "dot", "compiled"]
 
 try:  # pragma: no cover - depends on the environment
     if os.environ.get("PILECOSIM_NO_NUMBA"):
@@ -208,11 +208,14 @@ def pile_step(h, F_head, Q_x, Q_y, q_x, q_y, q_z, s0, energies, C_ax, C_lat, f_a
 
 
 @_jit
-def pile_outputs(w, v, vp, u, vu, vup, s0, EA_e, dz, i_head, gauges, u_s, du_s, N_g, e_ax):
-    """The pile's derived outputs in one call: sleeve displacements ``u_s`` and velocities
-    ``du_s`` (ns, 2) of nodes ``s0 ..``, gauge forces ``N_g``, axial strain energy per metre
-    ``e_ax``; returns (head velocity, head normal force).  Velocities are the state-only
-    estimate ``(3 v_{n-1/2} - v_{n-3/2}) / 2``; forces ``-EA (w_{e+1} - w_e) / dz``."""
+def pile_outputs(w, v, vp, u, vu, vup, s0, EA_e, dz, i_head, gauges, u_s, du_s, N_g, e_ax, w_s, dw_s):
+    """The pile's derived outputs in one call: lateral sleeve displacements ``u_s`` and
+    velocities ``du_s`` (ns, 2) of nodes ``s0 ..``, gauge forces ``N_g``, axial strain energy
+    per metre ``e_ax``, axial sleeve displacements ``w_s`` and velocities ``dw_s`` (ns,);
+    returns (head velocity, head normal force).  Velocities are the state-only estimate
+    ``(3 v_{n-1/2} - v_{n-3/2}) / 2``; forces ``-EA (w_{e+1} - w_e) / dz``.  The axial sleeve
+    loop comes last on purpose: placed first it changed the compiled code enough to move the
+    last bits of a Britannia run, which must stay bit-identical without friction."""
     ns = u_s.shape[0]
     for i in range(ns):
         for j in range(2):
@@ -224,18 +227,10 @@ def pile_outputs(w, v, vp, u, vu, vup, s0, EA_e, dz, i_head, gauges, u_s, du_s, 
     for e in range(e_ax.shape[0]):
         eps = (w[e + 1] - w[e]) / dz
         e_ax[e] = 0.5 * EA_e[e] * eps * eps
-    return 1.5 * v[0] - 0.5 * vp[0], -EA_e[i_head] * (w[i_head + 1] - w[i_head]) / dz
-
-
-@_jit
-def pile_axial_sleeve_outputs(w, v, vp, s0, w_s, dw_s):
-    """Axial displacement ``w_s`` and velocity estimate ``dw_s`` (ns,) of the sleeve nodes
-    ``s0 ..``.  Apart from :func:`pile_outputs` on purpose: folding these loops into it
-    changed that kernel's compiled code enough to move the last bits of a Britannia run, and
-    runs without friction must stay bit-identical to those before the axial sleeve ports."""
     for i in range(w_s.shape[0]):
         w_s[i] = w[s0 + i]
         dw_s[i] = 1.5 * v[s0 + i] - 0.5 * vp[s0 + i]
+    return 1.5 * v[0] - 0.5 * vp[0], -EA_e[i_head] * (w[i_head + 1] - w[i_head]) / dz
 
 
 @_jit

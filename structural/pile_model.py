@@ -468,14 +468,11 @@ class PileModel:
         one (compiled) call."""
         a, lat = self.axial, self.lateral
         if kernels.NUMBA:
-            if w_s is not None or dw_s is not None:
-                ns = len(self.sleeve_index)
-                kernels.pile_axial_sleeve_outputs(a.w, a.v_half, a.v_half_prev, self.sleeve_nodes.start,
-                                                  np.empty(ns) if w_s is None else w_s,
-                                                  np.empty(ns) if dw_s is None else dw_s)
+            ns = len(self.sleeve_index)
             return kernels.pile_outputs(a.w, a.v_half, a.v_half_prev, lat.w, lat.v_half, lat.v_half_prev,
                                         self.sleeve_nodes.start, self.EA_e, self.dz,
-                                        min(self.i_pile_head, self.n_nodes - 2), gauges, u_s, du_s, N_g, e_ax)
+                                        min(self.i_pile_head, self.n_nodes - 2), gauges, u_s, du_s, N_g, e_ax,
+                                        np.empty(ns) if w_s is None else w_s, np.empty(ns) if dw_s is None else dw_s)
         u_s[...] = self.sleeve_displacement()
         du_s[...] = self.sleeve_velocity()
         if w_s is not None:
