@@ -226,7 +226,7 @@ def test_rigid_sleeve_contact_equals_a_pile_with_the_spring_built_in():
     for a, b in pile_connections("pile", "contact", None):
         s.connect(a, b)
     s.leave_free("contact.u_sleeve", "contact.rot_sleeve", "contact.v_sleeve", "contact.omega_sleeve",
-                 "contact.w_pile", "contact.v_pile_z", reason="rigid fixed sleeve")
+                 "contact.w_pile", "contact.v_pile_z", "pile.q_sleeve_z", reason="rigid fixed sleeve, no friction")
     s.initialise_statically(tol=1e-12)
     rec = ["pile.u_sleeve_x", "pile.u_head_x", "pile.du_sleeve_x", "pile.u_field_y"]
     r1 = s.run(0.02, H, record=rec, progress=False)
@@ -237,7 +237,7 @@ def test_rigid_sleeve_contact_equals_a_pile_with_the_spring_built_in():
     twin = SpringPile(**kw, **lat)
     twin._spring = law.B.T @ np.diag(law.k_seg) @ law.B
     r2 = _hammer_pile(twin, ham2)
-    r2.leave_free("pile.q_sleeve_x", "pile.q_sleeve_y", reason="spring built in")
+    r2.leave_free("pile.q_sleeve_x", "pile.q_sleeve_y", "pile.q_sleeve_z", reason="spring built in")
     r2 = r2.run(0.02, H, record=rec, progress=False)
     for n in rec:
         scale = np.max(np.abs(r2[n]))
