@@ -47,6 +47,9 @@ __all__ = [
     "output_port",
     "local_port",
     "run_isolated",
+    "load_ssp",
+    "export_ssp",
+    "run_ssp",
 ]
 
 _LAZY = {
@@ -58,6 +61,9 @@ _LAZY = {
     "Observer": ("cosim.observers", "Observer"),
     "Scenario": ("cosim.scenario", "Scenario"),
     "Quantity": ("cosim.scenario", "Quantity"),
+    "load_ssp": ("cosim.fmi.ssp", "load_ssp"),
+    "export_ssp": ("cosim.fmi.ssp", "export_ssp"),
+    "run_ssp": ("cosim.fmi.ssp", "run_ssp"),
 }
 
 
