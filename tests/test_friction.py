@@ -6,6 +6,7 @@ import math
 import warnings
 
 import numpy as np
+from scipy.integrate import trapezoid  # numpy 1.24 (the floor) has no np.trapezoid
 import pytest
 
 from components.contact import Contact, pile_connections
@@ -108,7 +109,7 @@ def test_energy_closes_with_an_axial_sleeve_pulse() -> None:
     # W_sleeve from the recorded load and axial velocity of the sleeve nodes (independent of the bookkeeping)
     t = res.time
     power = np.sum(res["dut.q_sleeve_z"] * res["dut.v_sleeve_z"], axis=1)
-    assert np.trapezoid(power, t) == pytest.approx(Ws[-1], rel=2e-2)
+    assert trapezoid(power, t) == pytest.approx(Ws[-1], rel=2e-2)
     # nothing lateral happened, so W_sleeve is the axial sleeve work alone
     assert np.all(res["dut.E_kin_lateral"] == 0)
 
@@ -185,7 +186,7 @@ def test_friction_dissipates_what_its_power_says(friction_run) -> None:
     v_rel = (law.B @ r["pile.v_sleeve_z"].T).T - r["sleeve.v_sleeve"][:, 2:3]
     P = -np.sum(f_z * v_rel, axis=1)
     assert P.min() >= 0.0
-    assert np.trapezoid(P, r.time) == pytest.approx(loss[-1], rel=1e-3)
+    assert trapezoid(P, r.time) == pytest.approx(loss[-1], rel=1e-3)
 
 
 # ------------------------------------------------------------------------------ Britannia
