@@ -145,3 +145,27 @@ def build_stair_fmu(dest: Path, version: int) -> Path:
         z.write(STAIR_DIR / f"md{version}.xml", "modelDescription.xml")
         z.write(so, "binaries/linux64/Stair.so" if version == 2 else "binaries/x86_64-linux/Stair.so")
     return fmu
+
+
+#: Python source that makes a fresh interpreter one "without the project": every copy of
+#: the project's packages is refused except one found inside an FMU's resources folder
+#: (the project may be installed in this Python, editable or not; a non-editable install
+#: puts cosim, components and structural into site-packages beside fmpy)
+PROJECT_ONLY_FROM_FMU = r"""
+import importlib.abc, importlib.machinery, sys
+
+
+class ProjectOnlyFromFMU(importlib.abc.MetaPathFinder):
+    def find_spec(self, name, path=None, target=None):
+        if name.split(".")[0] not in ("cosim", "components", "structural", "scenarios"):
+            return None
+        if path is None:
+            path = [p for p in sys.path if "/resources" in p.replace("\\", "/")]
+        spec = importlib.machinery.PathFinder.find_spec(name, path, target)
+        if spec is None:
+            raise ModuleNotFoundError(f"No module named {name!r} (blocked outside FMU resources)", name=name)
+        return spec
+
+
+sys.meta_path.insert(0, ProjectOnlyFromFMU())
+"""

@@ -17,7 +17,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 from fmu_array_component import Counter, WeightedIntegrator
-from fmu_helpers import MASS_B, SPRING, build_libcosim_host, max_rel_diff, oscillator, python_host_env, run
+from fmu_helpers import (MASS_B, PROJECT_ONLY_FROM_FMU, SPRING, build_libcosim_host, max_rel_diff, oscillator,
+                         python_host_env, run)
 
 from components.oscillator import Mass, SpringDamper, TwoMassOscillator
 from cosim import ComponentError, ParameterError, export_fmu
@@ -252,26 +253,9 @@ def test_non_python_libcosim_host_reproduces_native(fmus: dict, native_osc: dict
     assert max_rel_diff(got, {n: native_osc[n][1:] for n in names}) <= 1e-12
 
 
-_ISOLATED = r"""
-import importlib.abc, importlib.machinery, importlib.util, json, sys
-
-
-class ProjectOnlyFromFMU(importlib.abc.MetaPathFinder):
-    # The project may be installed in this Python (editable or not): refuse every copy of
-    # cosim/components except one found on a path entry inside an FMU's resources folder.
-    def find_spec(self, name, path=None, target=None):
-        if name.split(".")[0] not in ("cosim", "components"):
-            return None
-        if path is None:
-            path = [p for p in sys.path if "/resources" in p.replace("\\", "/")]
-        spec = importlib.machinery.PathFinder.find_spec(name, path, target)
-        if spec is None:
-            raise ModuleNotFoundError(f"No module named {name!r} (blocked outside FMU resources)", name=name)
-        return spec
-
-
-sys.meta_path.insert(0, ProjectOnlyFromFMU())
-for mod in ("cosim", "components"):
+_ISOLATED = PROJECT_ONLY_FROM_FMU + r"""
+import importlib, json, sys
+for mod in ("cosim", "components", "structural"):
     try:
         importlib.import_module(mod)
     except ModuleNotFoundError:

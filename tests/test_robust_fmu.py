@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import subprocess
 import sys
-import sysconfig
 import zipfile
 from pathlib import Path
 
@@ -18,6 +17,7 @@ pytest.importorskip("pythonfmu")
 pytest.importorskip("pythonfmu3")
 
 from cosim.errors import ParameterError  # noqa: E402
+from fmu_helpers import PROJECT_ONLY_FROM_FMU  # noqa: E402
 from cosim.fmi.component import FMUComponent  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -49,9 +49,9 @@ def _host(fmu: Path, isolated: bool = False) -> subprocess.CompletedProcess:
     """Set the FMU up in a fresh process (FMUComponent, or with ``isolated`` plain fmpy in a
     Python that cannot see the project) and report how it ended."""
     if isolated:
-        code = (f"import sys; sys.path.append({sysconfig.get_paths()['purelib']!r}); import fmpy\n"
+        code = (PROJECT_ONLY_FROM_FMU + "import fmpy\n"
                 f"fmpy.simulate_fmu({str(fmu)!r}, stop_time=0.01, output_interval=0.001)")
-        argv = [sys.executable, "-S", "-c", code]
+        argv = [sys.executable, "-I", "-c", code]
     else:
         code = (f"import sys; sys.path.insert(0, {str(ROOT)!r})\n"
                 "from cosim.fmi.component import FMUComponent\n"

@@ -28,11 +28,12 @@ from sweep_parts import SCENARIO as FAULTY  # noqa: E402
 @pytest.fixture(scope="module")
 def cluster():
     os.environ.pop(DISARM, None)  # the workers inherit this environment: faults armed
-    # the workers start with this process's sys.path; FMU tests earlier in the session leave the
-    # resources/ folders of unpacked FMUs on it, each with its own bundled copy of cosim: a worker
-    # would import that copy instead of this checkout's and die
+    # the workers start with this process's sys.path; an FMU not freed (an FMU test that failed
+    # before terminate) leaves the resources/ folder of its unpacked archive there, with its own
+    # bundled copy of cosim, which a worker would import instead of this checkout's.  Only those
+    # go: an installed project's site-packages holds a cosim too, and the workers need it
     saved = list(sys.path)
-    sys.path[:] = [p for p in sys.path if not (Path(p, "cosim").is_dir() and Path(p).resolve() != ROOT)]
+    sys.path[:] = [p for p in sys.path if not (Path(p).name == "resources" and Path(p, "cosim").is_dir())]
     try:
         with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
                                       silence_logs=logging.CRITICAL) as c:
