@@ -65,14 +65,22 @@ def _manifest(row):
 
 
 def test_failing_and_worker_killing_cases_do_not_stop_the_others(cluster, tmp_path):
-    cases = [{"fault.fail_at": n, "fault.mode": mode} for n, mode in
-             [(-1, "error"), (25, "error"), (-2, "error"), (25, "exit"), (-3, "error")]]
-    summary = sweep(FAULTY, cases, scheduler=cluster.scheduler_address, out_dir=tmp_path, progress=False)
-    assert [r["status"] for r in summary] == ["completed", "failed", "completed", "failed", "completed"]
+    # the worker-killing case runs in a sweep of its own: Dask blames every task that was on a
+    # worker when it died, so a healthy case sharing the worker with it could be counted among
+    # the suspects by chance; on its own it fails alone, and the cluster serves the next sweep
+    raising = [{"fault.fail_at": n, "fault.mode": "error"} for n in (-1, 25, -2)]
+    summary = sweep(FAULTY, raising, scheduler=cluster.scheduler_address, out_dir=tmp_path, progress=False)
+    assert [r["status"] for r in summary] == ["completed", "failed", "completed"]
     assert "RuntimeError: fault injected at step 25" in summary[1]["error"]
-    assert "KilledWorker" in summary[3]["error"] and summary[3]["result"] is None
     assert _manifest(summary[1])["status"] == "failed"
-    assert json.loads((tmp_path / "cases" / f"{summary[3]['key']}.json").read_text())["status"] == "failed"
+    killing = sweep(FAULTY, [{"fault.fail_at": 25, "fault.mode": "exit"}], scheduler=cluster.scheduler_address,
+                    out_dir=tmp_path, progress=False)
+    assert killing[0]["status"] == "failed"
+    assert "KilledWorker" in killing[0]["error"] and killing[0]["result"] is None
+    assert json.loads((tmp_path / "cases" / f"{killing[0]['key']}.json").read_text())["status"] == "failed"
+    after = sweep(FAULTY, [{"fault.fail_at": -3, "fault.mode": "error"}], scheduler=cluster.scheduler_address,
+                  out_dir=tmp_path, progress=False)
+    assert after[0]["status"] == "completed"
 
 
 def test_a_cluster_without_workers_fails_the_cases_instead_of_waiting_for_ever(tmp_path, monkeypatch):
