@@ -181,8 +181,8 @@ class Template(Component):
 
     def _publish(self) -> None:
         m = self.model
-        u = m.sleeve_displacement()[0]
-        v = m.sleeve_velocity()[0]
+        u, v = m.sleeve_motion()
+        u, v = u[0], v[0]
         self.u_sleeve = u[:3]
         self.rot_sleeve = u[3:]
         self.v_sleeve = v[:3]

@@ -424,9 +424,11 @@ def cd_step_diag(h, f, w, w_prev, v, Kw, k, inv, c, mass, energies, out):
 
 
 @_jit
-def modal_step(h, loads, G, f_g, w, w_prev, v, Kw, k, inv, c, mass, energies, out, f, f_s):
+def modal_step(h, loads, G, f_g, w, w_prev, v, Kw, k, inv, c, mass, energies, out, f, f_s, motion):
     """The template's step in one call: modal sleeve force ``f_s = G^T loads``, total modal
-    force ``f = f_s + f_g``, :func:`cd_step_diag`, and the works of ``f_s`` and ``f_g``.
+    force ``f = f_s + f_g``, :func:`cd_step_diag`, the works of ``f_s`` and ``f_g``, and the
+    boundary motion at t_n+1 into ``motion`` (2, nr): ``G w_{n+1}`` and ``G`` times the
+    velocity estimate ``(3 v_{n+1/2} - v_{n-1/2}) / 2``.
     Returns the four energies of :func:`cd_step_diag` and the two works' increments."""
     nr, m = G.shape
     for i in range(m):
@@ -436,6 +438,14 @@ def modal_step(h, loads, G, f_g, w, w_prev, v, Kw, k, inv, c, mass, energies, ou
         f_s[i] = s
         f[i] = s + f_g[i]
     e = cd_step_diag(h, f, w, w_prev, v, Kw, k, inv, c, mass, energies, out)
+    for r in range(nr):
+        su = 0.0
+        sv = 0.0
+        for i in range(m):
+            su += G[r, i] * out[0, i]
+            sv += G[r, i] * (1.5 * out[1, i] - 0.5 * v[i])
+        motion[0, r] = su
+        motion[1, r] = sv
     dws = dwg = 0.0
     if energies:
         dq = out[3]

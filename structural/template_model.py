@@ -612,10 +612,13 @@ class TemplateModel:
         if integ._diag_kernel:
             S = integ.solver(h)
             out = np.empty((4, self.n_modes))
+            motion = np.empty((2, self._Gb.shape[0]))
             e = kernels.modal_step(h, np.ascontiguousarray(loads, float).reshape(-1), self._Gb, self.fg_modal, integ.w,
                                    integ.w_prev, integ.v_half, integ.Kw, integ._k_diag, S.inverse, integ._c_diag, S.mass,
-                                   integ.energies, out, self._f_buf, self._fs_buf)
+                                   integ.energies, out, self._f_buf, self._fs_buf, motion)
             integ.advance(h, out, e[:4])
+            # the sleeves' motion came with the step; valid while the state is this one
+            self._motion, self._motion_for = motion, integ.w
             self.W_sleeve += e[4]
             self.W_gravity += e[5]
             self._h = h
@@ -633,6 +636,14 @@ class TemplateModel:
 
     def sleeve_velocity(self) -> np.ndarray:
         return (self._Gb @ self.integ.velocity()).reshape(-1, 6)
+
+    def sleeve_motion(self) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`sleeve_displacement` and :meth:`sleeve_velocity` together: from the compiled
+        step when it computed them for the current state (not after a restore), else here."""
+        if getattr(self, "_motion_for", None) is self.integ.w:
+            m = self._motion
+            return m[0].reshape(-1, 6), m[1].reshape(-1, 6)
+        return self.sleeve_displacement(), self.sleeve_velocity()
 
     def modal_acceleration(self, loads: np.ndarray) -> np.ndarray:
         return self.integ.increment(self._h, self._modal_load(loads) + self.fg_modal)
@@ -682,11 +693,16 @@ class TemplateModel:
         return f if n is None else f[:n]
 
     def state(self) -> dict[str, Any]:
-        return {"integ": self.integ.get_state(), "W_sleeve": self.W_sleeve, "W_gravity": self.W_gravity, "h": self._h}
+        valid = getattr(self, "_motion_for", None) is self.integ.w
+        return {"integ": self.integ.get_state(), "W_sleeve": self.W_sleeve, "W_gravity": self.W_gravity, "h": self._h,
+                "motion": self._motion.copy() if valid else None}
 
     def set_state(self, s: dict[str, Any]) -> None:
         self.integ.set_state(s["integ"])
         self.W_sleeve, self.W_gravity, self._h = s["W_sleeve"], s["W_gravity"], s["h"]
+        # the compiled step's sleeve motion goes with the state, so a restore is exact to the bit
+        motion = s.get("motion")
+        self._motion, self._motion_for = (motion.copy(), self.integ.w) if motion is not None else (None, None)
 
 
 def full_frequencies(spec: TemplateSpec, refinement: int = 1, supported: bool = True, **options: bool) -> np.ndarray:
