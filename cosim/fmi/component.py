@@ -713,23 +713,30 @@ class FMUComponent(Component):
 
         return get_state_outputs
 
-    def _make_raw_getter(self, names: Sequence[str]) -> Callable[[], list[Any]]:
-        self._require_instance("make_getter")
-        names = list(names)
+    def _batched_calls(self, names: list[str], verb: str) -> list[tuple[Any, ...]]:
+        """One prepared ``fmi*<verb><Type>`` call per FMI type of ``names`` (verb "Get" or
+        "Set"): (kind, ctype, slots, n_vals, buffer, function, its name, bound arguments,
+        whether it is the common case of Real scalars alone and in the order asked)."""
         plan = self._plan(names)
         value_args = self._binding.value_args  # type: ignore[union-attr]
-        handle = self._handle
-        fetchers: list[Callable[[list[Any]], None]] = []
+        calls = []
         for kind, ctype, vrs, slots in plan:
             n_vals = sum(s[2] for s in slots)
             vr_arr = (ctypes.c_uint * len(vrs))(*vrs)
             buf = (ctype * n_vals)()
-            fn = self._raw(f"Get{kind}")
-            fname = f"fmi{self.fmi_major}Get{kind}"
-            nvr = len(vrs)
-            args = value_args(handle, vr_arr, nvr, buf, n_vals)
-            scalar_real = all(not s[3] for s in slots) and kind in ("Real", "Float64")
-            if len(plan) == 1 and scalar_real and [s[0] for s in slots] == list(range(len(names))):
+            args = value_args(self._handle, vr_arr, len(vrs), buf, n_vals)
+            reals_in_order = (len(plan) == 1 and kind in ("Real", "Float64") and all(not s[3] for s in slots)
+                              and [s[0] for s in slots] == list(range(len(names))))
+            calls.append((kind, ctype, slots, n_vals, buf, self._raw(f"{verb}{kind}"),
+                          f"fmi{self.fmi_major}{verb}{kind}", args, reals_in_order))
+        return calls
+
+    def _make_raw_getter(self, names: Sequence[str]) -> Callable[[], list[Any]]:
+        self._require_instance("make_getter")
+        names = list(names)
+        fetchers: list[Callable[[list[Any]], None]] = []
+        for kind, ctype, slots, n_vals, buf, fn, fname, args, reals_in_order in self._batched_calls(names, "Get"):
+            if reals_in_order:
                 # the common case: only Real scalars, in order; one C call, one slice copy
                 check = self._check
 
@@ -786,20 +793,9 @@ class FMUComponent(Component):
         for name in names:
             if self._port(name).causality is Causality.OUTPUT:
                 raise KeyError(f"{self._who()}: {name!r} is an output and cannot be set")
-        plan = self._plan(names)
-        value_args = self._binding.value_args  # type: ignore[union-attr]
-        handle = self._handle
         putters: list[Callable[[Sequence[Any]], None]] = []
-        for kind, ctype, vrs, slots in plan:
-            n_vals = sum(s[2] for s in slots)
-            vr_arr = (ctypes.c_uint * len(vrs))(*vrs)
-            buf = (ctype * n_vals)()
-            fn = self._raw(f"Set{kind}")
-            fname = f"fmi{self.fmi_major}Set{kind}"
-            nvr = len(vrs)
-            args = value_args(handle, vr_arr, nvr, buf, n_vals)
-            scalar_real = all(not s[3] for s in slots) and kind in ("Real", "Float64")
-            if len(plan) == 1 and scalar_real and [s[0] for s in slots] == list(range(len(names))):
+        for kind, ctype, slots, n_vals, buf, fn, fname, args, reals_in_order in self._batched_calls(names, "Set"):
+            if reals_in_order:
                 check = self._check
 
                 def set_reals(values: Sequence[Any], fn: Any = fn, args: tuple = args, buf: Any = buf,
