@@ -51,7 +51,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from . import kernels
-from .stepcache import Solver, StepCache, factorise
+from .stepcache import StepCache, factorise
 
 __all__ = ["CentralDifference", "stable_step"]
 
@@ -313,8 +313,7 @@ class CentralDifference:
             v_old = self.v0 - (0.5 * h) * a
             self.v0 = None
         w_new, v_new, Kw_new, _ = out
-        if self.energies:
-            vbar = 0.5 * (v_new + v_old)
+        if self.energies:  # undamped: no dashpot work
             dw = 0.5 * (w_new - self.w_prev)
             self.dw = dw
             self.W_ext += float(np.vdot(f, dw))
@@ -357,6 +356,12 @@ class CentralDifference:
         if f is None:
             return 1.5 * self.v_half - 0.5 * self.v_half_prev
         return self.v_half + (0.5 * h) * self.increment(h, f)
+
+    def velocity_of(self, rows: Any) -> np.ndarray:
+        """:meth:`velocity` without loads, for the given rows only (no full-size temporaries)."""
+        if self.steps == 0:
+            return self.velocity()[rows]
+        return 1.5 * self.v_half[rows] - 0.5 * self.v_half_prev[rows]
 
     def increment(self, h: float, f: np.ndarray) -> np.ndarray:
         """``(v_{n+1/2} - v_{n-1/2}) / h`` that :meth:`step` ``(h, f)`` takes from the current

@@ -37,7 +37,6 @@ Time scheme (:func:`modal_mass`)
 from __future__ import annotations
 
 import math
-from typing import Any
 
 import attrs
 import numpy as np

@@ -412,8 +412,7 @@ class PileModel:
 
     def head_velocity(self) -> float:
         """Axial velocity of the follower top (node 0) at the current time."""
-        a = self.axial
-        return float(1.5 * a.v_half[0] - 0.5 * a.v_half_prev[0])
+        return float(self.axial.velocity_of(0))
 
     def sleeve_axial_displacement(self) -> np.ndarray:
         """Axial displacement (n_sleeve,) of the sleeve nodes (down positive)."""
@@ -421,9 +420,7 @@ class PileModel:
 
     def sleeve_axial_velocity(self) -> np.ndarray:
         """Axial velocity estimate (n_sleeve,) of the sleeve nodes, ``(3 v_{n-1/2} - v_{n-3/2})/2``."""
-        sn = self.sleeve_nodes
-        a = self.axial
-        return 1.5 * a.v_half[sn] - 0.5 * a.v_half_prev[sn]
+        return self.axial.velocity_of(self.sleeve_nodes)
 
     def sleeve_displacement(self) -> np.ndarray:
         """Lateral displacement (n_sleeve, 2) of the sleeve nodes."""
@@ -431,9 +428,7 @@ class PileModel:
 
     def sleeve_velocity(self) -> np.ndarray:
         """Lateral velocity estimate (n_sleeve, 2) of the sleeve nodes."""
-        sn = self.sleeve_nodes
-        lat = self.lateral
-        return 1.5 * lat.v_half[sn] - 0.5 * lat.v_half_prev[sn]
+        return self.lateral.velocity_of(self.sleeve_nodes)
 
     def normal_force(self, element: np.ndarray | int) -> np.ndarray:
         """Compressive-positive normal force ``-EA dw/dz`` in the given elements (strain-gauge force)."""
