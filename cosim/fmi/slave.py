@@ -39,7 +39,7 @@ import numpy as np
 
 from cosim.component import Component
 
-__all__ = ["SlaveCore", "instantiate", "keep_namespace", "load_class"]
+__all__ = ["SlaveCore", "instantiate", "keep_namespace", "load_class", "typed_accessors"]
 
 
 #: one reference per slave instance to its entry module's namespace: pythonfmu's loader
@@ -52,6 +52,29 @@ _ENTRY_MODULE_REFS: list[Any] = []
 def keep_namespace(namespace: dict[str, Any]) -> None:
     """Hold one more reference to an entry module's namespace (see :data:`_ENTRY_MODULE_REFS`)."""
     _ENTRY_MODULE_REFS.append(namespace)
+
+
+def typed_accessors(types: dict[str, Callable[[Any], Any]], read: str, write: str) -> Callable[[type], type]:
+    """Class decorator adding the per-type value methods a binding calls by name
+    (``get_<type>(vrs)`` and ``set_<type>(vrs, values)``: FMI 2 ``real``, ``integer``...,
+    FMI 3 ``float64``, ``int32``...), each converting with ``types[type]`` and
+    forwarding to the slave's ``read(vrs)`` / ``write(vrs, values)`` method, so the two
+    versions differ only in their type names and in how arrays are laid out."""
+
+    def decorate(cls: type) -> type:
+        for suffix, conv in types.items():
+            def get(self: Any, vrs: list[int], _c: Callable[[Any], Any] = conv) -> list[Any]:
+                return [_c(v) for v in getattr(self, read)(vrs)]
+
+            def put(self: Any, vrs: list[int], values: list[Any], _c: Callable[[Any], Any] = conv) -> None:
+                getattr(self, write)(vrs, [_c(v) for v in values])
+
+            get.__name__, put.__name__ = f"get_{suffix}", f"set_{suffix}"
+            setattr(cls, get.__name__, get)
+            setattr(cls, put.__name__, put)
+        return cls
+
+    return decorate
 
 
 def load_class(module: str, name: str) -> type[Component]:

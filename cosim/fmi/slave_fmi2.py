@@ -13,7 +13,7 @@ import numpy as np
 from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability
 from pythonfmu.variables import Boolean, Integer, Real, String
 
-from .slave import SlaveCore, keep_namespace
+from .slave import SlaveCore, keep_namespace, typed_accessors
 
 __all__ = ["Fmi2CosimSlave", "keep_namespace"]
 
@@ -30,6 +30,7 @@ def element_names(name: str, shape: list[int]) -> list[str]:
     return [f"{name}[{','.join(map(str, idx))}]" for idx in np.ndindex(*shape)]
 
 
+@typed_accessors({"real": float, "integer": int, "boolean": bool, "string": str}, read="_get", write="_set")
 class Fmi2CosimSlave(SlaveCore, Fmi2Slave):
     """pythonfmu slave forwarding to the native component (see :mod:`cosim.fmi.slave`)."""
 
@@ -74,28 +75,3 @@ class Fmi2CosimSlave(SlaveCore, Fmi2Slave):
 
     def _set_fmu_state(self, state: dict[str, Any]) -> None:
         self._set_state(state)
-
-    # ------------------------------------------------------------ values
-    def get_real(self, vrs: list[int]) -> list[float]:
-        return [float(v) for v in self._get(vrs)]
-
-    def get_integer(self, vrs: list[int]) -> list[int]:
-        return [int(v) for v in self._get(vrs)]
-
-    def get_boolean(self, vrs: list[int]) -> list[bool]:
-        return [bool(v) for v in self._get(vrs)]
-
-    def get_string(self, vrs: list[int]) -> list[str]:
-        return [str(v) for v in self._get(vrs)]
-
-    def set_real(self, vrs: list[int], values: list[float]) -> None:
-        self._set(vrs, [float(v) for v in values])
-
-    def set_integer(self, vrs: list[int], values: list[int]) -> None:
-        self._set(vrs, [int(v) for v in values])
-
-    def set_boolean(self, vrs: list[int], values: list[bool]) -> None:
-        self._set(vrs, [bool(v) for v in values])
-
-    def set_string(self, vrs: list[int], values: list[str]) -> None:
-        self._set(vrs, [str(v) for v in values])

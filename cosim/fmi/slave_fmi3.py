@@ -13,7 +13,7 @@ import numpy as np
 from pythonfmu3 import Fmi3Causality, Fmi3Slave, Fmi3StepResult, Fmi3Variability
 from pythonfmu3.variables import Boolean, Dimension, Float64, Int32, String
 
-from .slave import SlaveCore, keep_namespace
+from .slave import SlaveCore, keep_namespace, typed_accessors
 
 __all__ = ["Fmi3CosimSlave", "keep_namespace"]
 
@@ -23,6 +23,7 @@ _VARIABILITY = {v: getattr(Fmi3Variability, v) for v in ("constant", "fixed", "t
 _TYPES = {"Real": Float64, "Integer": Int32, "Boolean": Boolean, "String": String}
 
 
+@typed_accessors({"float64": float, "int32": int, "boolean": bool, "string": str}, read="_get_flat", write="_set_flat")
 class Fmi3CosimSlave(SlaveCore, Fmi3Slave):
     """pythonfmu3 slave forwarding to the native component (see :mod:`cosim.fmi.slave`)."""
 
@@ -93,27 +94,3 @@ class Fmi3CosimSlave(SlaveCore, Fmi3Slave):
             n = self._sizes[vr]
             self._write(vr, list(values[i:i + n]) if self._where[vr][1] == -1 else values[i])
             i += n
-
-    def get_float64(self, vrs: list[int]) -> list[float]:
-        return [float(v) for v in self._get_flat(vrs)]
-
-    def get_int32(self, vrs: list[int]) -> list[int]:
-        return [int(v) for v in self._get_flat(vrs)]
-
-    def get_boolean(self, vrs: list[int]) -> list[bool]:
-        return [bool(v) for v in self._get_flat(vrs)]
-
-    def get_string(self, vrs: list[int]) -> list[str]:
-        return [str(v) for v in self._get_flat(vrs)]
-
-    def set_float64(self, vrs: list[int], values: list[float]) -> None:
-        self._set_flat(vrs, [float(v) for v in values])
-
-    def set_int32(self, vrs: list[int], values: list[int]) -> None:
-        self._set_flat(vrs, [int(v) for v in values])
-
-    def set_boolean(self, vrs: list[int], values: list[bool]) -> None:
-        self._set_flat(vrs, [bool(v) for v in values])
-
-    def set_string(self, vrs: list[int], values: list[str]) -> None:
-        self._set_flat(vrs, [str(v) for v in values])
