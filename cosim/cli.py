@@ -126,6 +126,20 @@ def _component_class(ref: str) -> type:
     return obj
 
 
+def _algorithm(args: argparse.Namespace) -> Any:
+    """The co-simulation algorithm from ``--scheme``, ``--rollback`` and ``--iterate``."""
+    from .algorithm import ALGORITHMS, Rollback
+    from .coupling import InterfaceIteration
+
+    rollback = None if args.rollback is None else Rollback(max_halvings=args.rollback)
+    iteration = None
+    if args.iterate is not None:
+        iteration = InterfaceIteration(method=args.iterate, tol=args.iterate_tol, max_iter=args.iterate_max)
+    if rollback is None and iteration is None:
+        return args.scheme
+    return ALGORITHMS[args.scheme](rollback=rollback, iteration=iteration)
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     from .errors import ComponentError, CosimError
     from .scenario import Quantity, load_scenario
@@ -172,7 +186,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     print(f"cosim: running {scenario.name!r} to t = {stop:g} s with h = {step:g} s ({n_steps} steps)")
     status = 0
     try:
-        result = system.run(stop, step, record=record, record_every=every, progress=args.progress, output=str(out))
+        result = system.run(stop, step, record=record, record_every=every, progress=args.progress, output=str(out),
+                            scheme=_algorithm(args))
     except ComponentError as exc:
         print(f"cosim: run failed: {exc}", file=sys.stderr)
         if exc.result is not None:
@@ -354,7 +369,21 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--param", "-p", action="append", metavar="comp.name=value", help="component parameter or scenario option")
     r.add_argument("--stop", type=float, help="stop time [s]")
     r.add_argument("--step", type=float, help="macro step [s]")
-    r.add_argument("-o", "--output", help="result file (.npz); default out/<scenario>.npz")
+    r.add_argument("-o", "--output", help="result file (.h5 streamed, .npz, or .csv plus the .h5); "
+                   "default out/<scenario>.h5")
+    from .algorithm import ALGORITHMS
+    from .coupling import METHODS
+
+    r.add_argument("--scheme", choices=tuple(ALGORITHMS), default="jacobi",
+                   help="co-simulation algorithm (default jacobi: every component from the outputs at t_n)")
+    r.add_argument("--rollback", type=int, nargs="?", const=10, default=None, metavar="MAX_HALVINGS",
+                   help="step rejection: a step a component refuses is retaken in halves, at most MAX_HALVINGS "
+                   "deep (default 10); needs get/set state of every component")
+    r.add_argument("--iterate", choices=METHODS, default=None,
+                   help="iterative (implicit) coupling of every step until the interface is consistent")
+    r.add_argument("--iterate-tol", type=float, default=1e-10, metavar="TOL",
+                   help="relative tolerance of --iterate (default 1e-10)")
+    r.add_argument("--iterate-max", type=int, default=30, metavar="N", help="iteration limit of --iterate (default 30)")
     r.add_argument("--record", action="append", metavar="PATTERN",
                    help="ports to record instead of the scenario's default: glob patterns such as 'pile.*_head*', "
                         "comma-separated or repeated; 'all' records every port")

@@ -166,3 +166,34 @@ def test_default_single_blow_run_is_quiet_small_and_prints_units(tmp_path, capsy
     assert lines["energy_balance_error"].endswith(" %")
     r = Result.load(tmp_path / "b.npz")
     assert "pile.u_field_x" not in r and "pile.e_strain_axial" in r  # only what plots and numbers read
+
+
+def test_run_scheme_rollback_and_iteration_options_give_the_api_runs(tmp_path, capsys):
+    """``--scheme``, ``--rollback`` and ``--iterate`` build the algorithm ``System.run`` takes:
+    the command's result equals the API run to the last bit and the metadata records the
+    options (the iterated coupling is a different discretisation from the plain sweep, so
+    its result differs from the plain run's)."""
+    import numpy as np
+
+    from cosim.algorithm import GaussSeidel, Rollback
+    from cosim.coupling import InterfaceIteration
+    from scenarios.two_mass import SCENARIO
+
+    out = tmp_path / "it.npz"
+    args = ["run", TWO_MASS, "--stop", "0.2", "--step", "0.002", "--no-plot", "--no-progress", "-o", str(out),
+            "--scheme", "gauss-seidel", "--rollback", "4", "--iterate", "newton", "--iterate-tol", "1e-12"]
+    assert main(args) == 0
+    r = Result.load(out)
+    api = SCENARIO.make().run(0.2, 0.002, record=SCENARIO.record,
+                              scheme=GaussSeidel(rollback=Rollback(max_halvings=4),
+                                                 iteration=InterfaceIteration(method="newton", tol=1e-12)))
+    assert list(api)
+    for name in api:
+        np.testing.assert_array_equal(r[name], api[name])
+    control = r.metadata["step_control"]
+    assert r.metadata["scheme"] == "gauss-seidel" and control["iteration"] == "newton" and control["sweeps"] > 100
+    plain = SCENARIO.make().run(0.2, 0.002, record=SCENARIO.record)
+    assert np.max(np.abs(r["a.x"] - plain["a.x"])) > 1e-6
+    with pytest.raises(SystemExit) as stop:  # argparse's own exit for a bad choice
+        main(["run", TWO_MASS, "--iterate", "secant", "--no-plot"])
+    assert stop.value.code == 2 and "invalid choice: 'secant'" in capsys.readouterr().err
