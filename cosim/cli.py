@@ -173,10 +173,11 @@ def cmd_run(args: argparse.Namespace) -> int:
         print(f"cosim: {exc}; nothing was run", file=sys.stderr)
         return 2
     comp_params, options = _split_params(args.param or [])
-    system = scenario.make(**_coerce_options(scenario, options))
+    options = _coerce_options(scenario, options)
+    system = scenario.make(**options)
     for ref, value in comp_params.items():
         system.set_parameter(ref, value)
-    stop = args.stop if args.stop is not None else scenario.stop_time
+    stop = args.stop if args.stop is not None else scenario.stop(**options)
     step = args.step if args.step is not None else scenario.step
     from .master import check_run_arguments
 

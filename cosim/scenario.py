@@ -33,7 +33,9 @@ class Scenario:
     name: str
     description: str
     build: Callable[..., System]
-    stop_time: float
+    #: default stop time, s; or ``stop_time(**options) -> float`` when it depends on the case
+    #: (e.g. long enough for a natural period the options change); read it with :meth:`stop`
+    stop_time: float | Callable[..., float]
     step: float
     #: the ports ``cosim run`` records unless ``--record`` says otherwise (glob patterns;
     #: ``None``: every scalar output)
@@ -48,6 +50,11 @@ class Scenario:
     options: Mapping[str, Any] = attrs.field(factory=dict)
     #: the scenario ``cosim run`` runs when given no name (at most one registered may say so)
     default: bool = False
+
+    def stop(self, **options: Any) -> float:
+        """The default stop time (s) of the case ``options`` (the scenario's defaults filled in)."""
+        st = self.stop_time
+        return float(st(**{**self.options, **options})) if callable(st) else float(st)
 
     def make(self, **options: Any) -> System:
         unknown = [k for k in options if k not in self.options]

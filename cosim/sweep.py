@@ -583,7 +583,7 @@ def sweep(
     raw_cases, given_units = expand_cases(parameters)
     names = list(dict.fromkeys(n for c in raw_cases for n in c))
     units = _check_cases(scenario, raw_cases, names, given_units)
-    stop = float(scenario.stop_time if stop is None else stop)
+    stop = float(scenario.stop() if stop is None else stop)
     step = float(scenario.step if step is None else step)
     record = scenario.record if record is None else ([record] if isinstance(record, str) else list(record))
     record_every = scenario.record_every if record_every is None else record_every

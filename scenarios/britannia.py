@@ -441,11 +441,24 @@ RECORD = ["hammer.E_*", "hammer.W_follower", "hammer.F_head", "pile.E_*", "pile.
           "contact.F_sleeve", "contact.M_sleeve", "contact.F_interaction", "contact.W_*", "contact.E_spring",
           "template.a_accel", "template.a_sleeve", "template.u_sleeve", "template.E_*", "template.W_*"]
 
+#: the shortest default run, s (the thesis's runs were 1 s)
+MIN_STOP = 1.0
+
+
+def default_stop(penetration: float = 40.0, K: float = STIFFNESS_CASES["shell"], **_: Any) -> float:
+    """Default stop time (s) of a case: long enough for the first lateral natural period of
+    the pile with its contact (:func:`lateral_period`, rounded up to 0.1 s), at least
+    :data:`MIN_STOP`.  At 40 m with the shell-model stiffness the period is 1.64 s, twice the
+    thesis's 800 ms (the hammer riding on the follower top slows it), so 1 s would not do."""
+    period = float(lateral_period(float(penetration), float(K))[0])
+    return max(MIN_STOP, round(math.ceil(period * 10.0 - 1e-9) / 10.0, 10))
+
+
 SCENARIO = Scenario(
     name="britannia",
     description="Hammer + pile + soil + contact + template: one blow on SP2 of the Britannia template (thesis 4.4, ch. 5)",
     build=build,
-    stop_time=1.0,
+    stop_time=default_stop,
     step=1e-5,
     record=RECORD,
     plot=plot,

@@ -108,7 +108,7 @@ def main(argv: list[str] | None = None) -> int:
             w.writerows(rows)
         print(f"wrote {out / 'britannia_table_5_1.txt'} and .csv")
     else:
-        stop = args.stop if args.stop is not None else B.SCENARIO.stop_time
+        stop = args.stop if args.stop is not None else B.SCENARIO.stop()
         results = {p: run_case(out, stop, progress, penetration=p, K=args.K) for p in (40.0, 50.5)}
         path = B.penetration_figure(results, out / "britannia_penetration.png")
         for p, r in results.items():

@@ -126,7 +126,7 @@ def export_ssp(system_or_scenario: Any, path: str | Path, *, fmi_version: int = 
     system = system_or_scenario
     if hasattr(system_or_scenario, "make") and hasattr(system_or_scenario, "stop_time"):
         system = system_or_scenario.make()
-        stop_time = system_or_scenario.stop_time if stop_time is None else stop_time
+        stop_time = system_or_scenario.stop() if stop_time is None else stop_time
         step = system_or_scenario.step if step is None else step
     if fmi_version not in (2, 3):
         raise ValueError(f"export_ssp: fmi_version={fmi_version!r}; use 2 (what fmpy.ssp runs) or 3")
