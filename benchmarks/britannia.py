@@ -1,56 +1,81 @@
 """Wall time of the Britannia blow (default case), against the four components' own costs.
 
 Each component's ``do_step`` and ``evaluate`` are wrapped with a timer in the same run; the
-master overhead is the run's wall time over the sum of those costs (set-up and the static
-start are timed apart).  Printed: wall time, time per simulated second, us per step, each
-component's share, and the ratio.  Target (issue): 0.8 s simulated in under 10 s wall.
+master's share is the stepping wall time minus those costs (set-up and the static start are
+timed apart; the stepping clock starts at the first ``do_step``).  The timers themselves
+cost a little, inside and outside the timed calls: that cost is measured in the same run
+(the same wrapper around a no-op, times the wrapped calls per step) and printed, and the
+master's figure is given with and without it.
 
-Run:  python benchmarks/britannia.py [--stop 0.8] [--record]
+The run is made twice in the same process: with the plan's direct transfers between native
+components (what a run uses) and, as the baseline, with every transfer through the
+components' generic getters and setters (``compile_plan(direct=False)``, the path before
+issue 12); results are compared bit for bit.  Issue 12 target: 0.8 s simulated in < 5 s.
+
+Run:  python benchmarks/britannia.py [--stop 0.8] [--record] [--no-baseline]
 """
 
 from __future__ import annotations
 
 import argparse
+import functools
 import sys
 import time
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+import cosim.master  # noqa: E402
 from cosim.observers import Observer  # noqa: E402
+from cosim.plan import compile_plan  # noqa: E402
 from scenarios.britannia import RECORD, SCENARIO  # noqa: E402
 
 
-class StepClock(Observer):
-    """Starts the clock (and zeroes the component timers) at the first communication
-    point, after set-up and the static start; stops it at the end of the run."""
+class Clocks:
+    """The component timers ([seconds, busy flag, calls] per component) and the stepping
+    clock, started by the first timed ``do_step`` (after set-up and the static start)."""
 
-    def __init__(self, costs: dict[str, list[float]]):
-        self.costs = costs
+    def __init__(self, names: list[str]):
+        self.costs = {n: [0.0, 0.0, 0.0] for n in names}
+        self.started = [False]
+        self.t_build = time.perf_counter()
         self.t0 = self.t1 = 0.0
-        self.init = time.perf_counter()
 
-    def on_step(self, n: int, t: float) -> None:
-        if n == 0:
-            for acc in self.costs.values():
-                acc[0] = 0.0
-            self.t0 = time.perf_counter()
-            self.init = self.t0 - self.init
+    def start(self) -> None:
+        for acc in self.costs.values():
+            acc[0] = acc[2] = 0.0
+        self.t0 = time.perf_counter()
+        self.started[0] = True
+
+
+class EndClock(Observer):
+    """Stops the stepping clock when the run ends (no per-point call: it adds nothing to
+    the step loop)."""
+
+    def __init__(self, clocks: Clocks):
+        self.clocks = clocks
 
     def on_end(self, status: str, metadata: dict[str, Any]) -> None:
-        self.t1 = time.perf_counter()
+        self.clocks.t1 = time.perf_counter()
 
 
-def _timed(fn: Any, acc: list[float]) -> Any:
-    """``fn`` with its time added to ``acc[0]``; calls nested in another timed call of the
-    same component (the contact's do_step calls its evaluate) are counted once."""
+def _timed(fn: Any, acc: list[float], first: Any = None) -> Any:
+    """``fn`` with its time added to ``acc[0]`` and its calls to ``acc[2]``; calls nested in
+    another timed call of the same component (the contact's do_step calls its evaluate) are
+    counted once.  ``first``: the Clocks whose stepping clock the first call starts."""
     clock = time.perf_counter
+    started = first.started if first is not None else [True]
 
     def wrapper(*args: Any) -> Any:
+        if not started[0]:
+            first.start()
         if acc[1]:
             return fn(*args)
         acc[1] = 1.0
+        acc[2] += 1.0
         t0 = clock()
         try:
             return fn(*args)
@@ -61,35 +86,85 @@ def _timed(fn: Any, acc: list[float]) -> Any:
     return wrapper
 
 
+def wrapper_cost(calls: int = 200_000) -> float:
+    """Seconds one timed call adds to a bare call (the same wrapper around a no-op)."""
+    def noop(*args: Any) -> None:
+        return None
+
+    wrapped = _timed(noop, [0.0, 0.0, 0.0])
+    best = float("inf")
+    for _ in range(3):
+        t0 = time.perf_counter()
+        for _ in range(calls):
+            noop(0.0, 1e-5)
+        bare = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        for _ in range(calls):
+            wrapped(0.0, 1e-5)
+        best = min(best, (time.perf_counter() - t0 - bare) / calls)
+    return best
+
+
+def run(stop: float, record: bool, direct: bool) -> tuple[dict[str, Any], Any]:
+    h = SCENARIO.step
+    t0 = time.perf_counter()
+    system = SCENARIO.make()
+    t_build = time.perf_counter() - t0
+    clocks = Clocks(list(system.components))
+    for name, comp in system.components.items():
+        acc = clocks.costs[name]
+        comp.do_step = _timed(comp.do_step, acc, clocks)  # type: ignore[method-assign]
+        comp.evaluate = _timed(comp.evaluate, acc)  # type: ignore[method-assign]
+    cosim.master.compile_plan = functools.partial(compile_plan, direct=direct)  # type: ignore[assignment]
+    try:
+        t_run = time.perf_counter()
+        result = system.run(stop, h, record=RECORD if record else [], progress=False, observers=[EndClock(clocks)])
+    finally:
+        cosim.master.compile_plan = compile_plan  # type: ignore[assignment]
+    wall = clocks.t1 - clocks.t0
+    return {"build": t_build, "init": clocks.t0 - t_run, "wall": wall, "costs": clocks.costs}, result
+
+
+def report(label: str, r: dict[str, Any], n: int, stop: float, per_call: float) -> float:
+    wall, costs = r["wall"], r["costs"]
+    own = sum(a[0] for a in costs.values())
+    calls = sum(a[2] for a in costs.values())
+    timers = calls * per_call
+    master = wall - own
+    print(f"[{label}]  build {r['build']:.2f} s; set-up + coupled static start {r['init']:.2f} s")
+    print(f"  stepping wall time      {wall:8.2f} s   ({wall / n * 1e6:6.1f} us/step, {wall / stop:6.2f} s per simulated s)")
+    print(f"  components' own cost    {own:8.2f} s   ({own / n * 1e6:6.1f} us/step)")
+    for name, acc in sorted(costs.items(), key=lambda kv: -kv[1][0]):
+        print(f"    {name:9s} {acc[0]:8.2f} s   {acc[0] / n * 1e6:7.1f} us/step   {100 * acc[0] / own:5.1f} %"
+              f"   ({acc[2] / n:.0f} timed calls/step)")
+    print(f"  master (wall - own)     {master:8.2f} s   ({master / n * 1e6:6.1f} us/step, {100 * master / wall:.1f} % of wall)"
+          f"; of which timers {timers / n * 1e6:.1f} us/step ({calls / n:.0f} timed calls/step x "
+          f"{per_call * 1e9:.0f} ns) -> master without timers ~{(master - timers) / n * 1e6:.1f} us/step")
+    print(f"  0.8 s simulated -> {wall / stop * 0.8:.2f} s stepping (issue 12 target < 5 s)")
+    return master
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--stop", type=float, default=0.8, help="simulated time, s (default 0.8)")
     ap.add_argument("--record", action="store_true", help="record the scenario's default ports (default: nothing)")
+    ap.add_argument("--no-baseline", action="store_true", help="skip the generic-transfer baseline run")
     args = ap.parse_args()
-    h = SCENARIO.step
-    n = round(args.stop / h)
-    t0 = time.perf_counter()
-    system = SCENARIO.make()
-    t_build = time.perf_counter() - t0
-    costs: dict[str, list[float]] = {}
-    for name, comp in system.components.items():
-        acc = costs[name] = [0.0, 0.0]
-        comp.do_step = _timed(comp.do_step, acc)  # type: ignore[method-assign]
-        comp.evaluate = _timed(comp.evaluate, acc)  # type: ignore[method-assign]
-    clock = StepClock(costs)
-    system.run(args.stop, h, record=RECORD if args.record else [], progress=False, observers=[clock])
-    wall = clock.t1 - clock.t0  # the stepping only; set-up and static start apart
-    t_init = clock.init
-    own_steps = sum(a[0] for a in costs.values())
-    print(f"britannia (default case): {args.stop:g} s simulated, h = {h:g} s, {n} steps, "
+    n = round(args.stop / SCENARIO.step)
+    per_call = wrapper_cost()
+    print(f"britannia (default case): {args.stop:g} s simulated, h = {SCENARIO.step:g} s, {n} steps, "
           f"recording {'the default ports' if args.record else 'nothing'}")
-    print(f"  build {t_build:.2f} s; set-up + coupled static start {t_init:.2f} s")
-    print(f"  stepping wall time      {wall:8.2f} s   ({wall / n * 1e6:6.1f} us/step, {wall / args.stop:6.2f} s per simulated s)")
-    print(f"  components' own cost    {own_steps:8.2f} s   ({own_steps / n * 1e6:6.1f} us/step)")
-    for name, acc in sorted(costs.items(), key=lambda kv: -kv[1][0]):
-        print(f"    {name:9s} {acc[0]:8.2f} s   {acc[0] / n * 1e6:7.1f} us/step   {100 * acc[0] / own_steps:5.1f} %")
-    print(f"  ratio wall / components' own cost = {wall / own_steps:5.3f}  (master overhead {100 * (wall / own_steps - 1):.1f} %)")
-    print(f"  target: 0.8 s simulated in < 10 s wall -> {wall / args.stop * 0.8:.2f} s for 0.8 s")
+    new, res_new = run(args.stop, args.record, direct=True)
+    m_new = report("direct transfers (default)", new, n, args.stop, per_call)
+    if args.no_baseline:
+        return
+    old, res_old = run(args.stop, args.record, direct=False)
+    m_old = report("baseline: generic getters/setters", old, n, args.stop, per_call)
+    same = all(np.array_equal(res_new[k], res_old[k], equal_nan=True) for k in res_old) \
+        and np.array_equal(res_new.time, res_old.time)
+    print(f"ratios in this run: stepping wall baseline / direct = {old['wall'] / new['wall']:.2f}; "
+          f"master share baseline / direct = {m_old / m_new:.2f}; "
+          f"recorded results {'identical' if same else 'DIFFER'} ({len(res_old)} series)")
 
 
 if __name__ == "__main__":

@@ -137,7 +137,8 @@ class Plan:
 
         body: list[str] = []
         for i, op in enumerate(self.propagate):
-            body.append(f"        k = {i}")
+            if i:
+                body.append(f"        k = {i}")
             if isinstance(op, Direct):
                 s, d = ref(op.src, "c"), ref(op.dst, "c")
                 for sp, dp, is_array in op.pairs:
@@ -184,7 +185,11 @@ def compile_plan(system: Any, clock: Clock, *, direct: bool = True) -> Plan:
     for conn in system.connections:
         by_source.setdefault((conn.source.component, conn.source.port), []).append(conn)
 
-    order = list(nx.lexicographical_topological_sort(g, key=lambda node: (node[1], node[0], node[2])))
+    # among the ports ready at a moment, state outputs (and the transfers they drive) first and
+    # feedthrough outputs last: a component's evaluate then tends to come once all its inputs
+    # are set, instead of once for the first few and again for the rest
+    order = list(nx.lexicographical_topological_sort(
+        g, key=lambda node: (node[0] == "out" and g.in_degree(node) > 0, node[1], node[0], node[2])))
     evaluates = {n: type(c).evaluate is not Component.evaluate for n, c in comps.items()}
     dirty_inputs: dict[str, set[str]] = {n: set(p for p, q in ports[n].items() if q.causality is Causality.INPUT)
                                          for n in comps}
