@@ -4,6 +4,7 @@ Call sequence (what the master does, and what a test harness may do by hand)::
 
     c = SomeComponent(k=..., ...)      # parameters validated here (ParameterError/ValueError)
     c.setup(t0)                        # parameters are frozen; derived data, state allocated
+    c.select_outputs(names)            # optional: the outputs the run reads (None: all)
     c.set(name, v) / c.get(name)       # initialisation: may be repeated, in any order
     c.initialise()                     # leave initialisation (e.g. settle to equilibrium
                                        #   under the current inputs)
@@ -19,10 +20,13 @@ iteration or rollback; ``can_get_state`` says whether they work, ``update_state(
 refresh a saved state in place); ``step_error()`` is the component's own estimate of the
 error of the step it just took, relative to its tolerance (above 1: the master retakes the
 step in halves when the run asks for step rejection, see :mod:`cosim.algorithm`);
-``do_step`` may raise :class:`~cosim.errors.StepRejected` to refuse a step (FMI Discard); ``max_step()`` reports the largest stable step for the current
-parameters; ``static_solve()`` puts the component in static equilibrium under its current
-inputs (called, repeatedly, between ``initialise`` and the first step when the system asks
-for a coupled static initialisation; see :mod:`cosim.coupling`).
+``do_step`` may raise :class:`~cosim.errors.StepRejected` to refuse a step (FMI Discard);
+``select_outputs(names)`` tells the component which of its outputs the run reads, so it
+may skip computing the others (see the method; the master calls it once per run);
+``max_step()`` reports the largest stable step for the current parameters;
+``static_solve()`` puts the component in static equilibrium under its current inputs
+(called, repeatedly, between ``initialise`` and the first step when the system asks for a
+coupled static initialisation; see :mod:`cosim.coupling`).
 
 What each call may raise:
 
@@ -109,6 +113,22 @@ class Component:
                 setattr(self, name, np.array(np.broadcast_to(np.asarray(port.start, float), port.shape)))
             else:
                 setattr(self, name, port.start)
+
+    def select_outputs(self, names: frozenset[str] | None) -> None:
+        """The names of this component's output ports that the run reads; ``None``: all.
+
+        The master calls it once per run, after ``setup`` and the stability checks
+        (``max_step``) and before ``initialise``, with every output that is the source of
+        a connection, that is recorded (the recorder's patterns resolved) or that an
+        observer asks for (an observer's optional ``outputs``: ``"component.port"`` names,
+        or ``"*"`` for all).  A component used outside the master (by an FMU host, a test)
+        is never called and computes every output, as it is with ``None``.
+
+        The default does nothing.  A component may skip computing outputs outside
+        ``names`` (energy and work bookkeeping, say); those must then read NaN, never a
+        stale value, and the skipping must change neither a selected output nor the state
+        by more than round-off.  A work integral that is skipped stays NaN for the whole
+        run (no catching up later).  FMU-backed components keep the no-op."""
 
     def initialise(self) -> None:
         """Leave initialisation; inputs hold their initial values now."""

@@ -1,6 +1,8 @@
 """The master: the call sequence of a fixed-step co-simulation run.
 
 ``run_system`` checks the run's arguments and the wiring, sets every component up,
+checks the stable steps, tells each component which of its outputs the run reads
+(:meth:`~cosim.component.Component.select_outputs`, the names from :func:`outputs_read`),
 compiles the plan (:mod:`cosim.plan`), binds the algorithm (:mod:`cosim.algorithm`),
 starts the observers (:mod:`cosim.observers`; the in-memory :class:`ResultRecorder` is
 one), initialises (then, when asked, iterates the interface to a coupled static state,
@@ -49,13 +51,13 @@ from .component import Component
 from .coupling import InterfaceIteration, can_solve_statically, static_initialise
 from .errors import ComponentError, ParameterError, StepSizeWarning, StopRequested, UnconnectedInputWarning
 from .metadata import run_metadata
-from .observers import Observer, ProgressBar, ResultRecorder, RunInfo, progress_wanted
+from .observers import Observer, ProgressBar, ResultRecorder, RunInfo, progress_wanted, recorded_ports
 from .plan import Clock, Plan, compile_plan
-from .ports import VarType, coerce
+from .ports import Causality, VarType, coerce
 from .recorders import HDF5Recorder
 from .result import H5_SUFFIXES, Result
 
-__all__ = ["run_system", "Plan", "compile_plan", "SCHEMES"]
+__all__ = ["run_system", "outputs_read", "Plan", "compile_plan", "SCHEMES"]
 
 SCHEMES = tuple(ALGORITHMS)
 
@@ -147,6 +149,17 @@ def run_system(
                     f"{name}: communication step {h * system.rates[name]:g} s is above this component's stable "
                     f"limit {limit:g} s for its parameters; use step <= {limit / system.rates[name]:g} s"
                 )
+
+        # what the run reads of each component's outputs, told once, before initialisation
+        # (and before the plan looks at the output buffers)
+        for name, names in outputs_read(system, record, observers).items():
+            try:
+                comps[name].select_outputs(names)
+            except ComponentError:
+                raise
+            except (Exception, SystemExit) as exc:
+                raise ComponentError(name, f"select_outputs failed: {type(exc).__name__}: {exc}", time=t0,
+                                     log=getattr(exc, "log", ())) from exc
 
         plan = compile_plan(system, clock)
         current = ["(master)"]
@@ -251,6 +264,42 @@ def run_system(
         failure.result = result  # type: ignore[attr-defined]
         raise failure
     return result
+
+
+def outputs_read(system: Any, record: Sequence[str] | None, observers: Sequence[Observer]) -> dict[str, frozenset[str]]:
+    """Per component, the names of its output ports a run reads: every connected source,
+    every output the recorder records (``record``: its patterns, ``None`` every scalar
+    output) and those an observer asks for in its optional ``outputs`` attribute
+    (``"component.port"`` names, or ``"*"`` for every output of every component).
+    ParameterError listing every name in an ``outputs`` that is not an output."""
+    comps = system.components
+    outs = {n: {p for p, q in c.ports.items() if q.causality is Causality.OUTPUT} for n, c in comps.items()}
+    read: dict[str, set[str]] = {n: set() for n in comps}
+    for conn in system.connections:
+        read[conn.source.component].add(conn.source.port)
+    for name, comp in comps.items():
+        read[name].update(p for p, _ in recorded_ports(name, comp, record) if p in outs[name])
+    problems: list[str] = []
+    for obs in observers:
+        wanted = getattr(obs, "outputs", None)
+        if wanted is None:
+            continue
+        wanted = [wanted] if isinstance(wanted, str) else list(wanted)
+        for full in wanted:
+            if full == "*":
+                for name in comps:
+                    read[name].update(outs[name])
+                continue
+            cn, _, pn = str(full).partition(".")
+            if cn in outs and pn in outs[cn]:
+                read[cn].add(pn)
+            else:
+                known = ", ".join(f"{cn}.{p}" for p in sorted(outs[cn])[:8]) if cn in outs else ", ".join(comps)
+                problems.append(f"{type(obs).__name__}.outputs: {full!r} is not an output port; use '*' or "
+                                f"'component.port' names such as {known}")
+    if problems:
+        raise ParameterError("; ".join(problems))
+    return {n: frozenset(r) for n, r in read.items()}
 
 
 def _end_on_request(stop: StopRequested, n: int, t0: float, h: float, clock: Clock, propagate: Any,

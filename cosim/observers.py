@@ -78,6 +78,24 @@ def recordable_ports(components: dict[str, Component]) -> list[str]:
     ]
 
 
+def recorded_ports(comp_name: str, comp: Component, patterns: Sequence[str] | None) -> list[tuple[str, Port]]:
+    """The ports of ``comp`` a recorder given ``patterns`` records, in port order: those whose
+    ``component.port`` matches a pattern (fnmatch globs), or with ``None`` every scalar
+    output; never strings or parameters."""
+    chosen: list[tuple[str, Port]] = []
+    for pn, port in comp.ports.items():
+        if port.type is VarType.STRING or port.causality is Causality.PARAMETER:
+            continue
+        if patterns is None:
+            take = port.causality is Causality.OUTPUT and not port.is_array
+        else:
+            full = f"{comp_name}.{pn}"
+            take = any(fnmatch.fnmatchcase(full, p) for p in patterns)
+        if take:
+            chosen.append((pn, port))
+    return chosen
+
+
 class ResultRecorder(Observer):
     """Records every ``every``-th communication point into preallocated histories.
 
@@ -121,17 +139,7 @@ class ResultRecorder(Observer):
         n_rows = run.n_steps // self.every + 1
         self.metadata = run.metadata
         for cn, comp in comps.items():
-            chosen: list[tuple[str, Port]] = []
-            for pn, port in comp.ports.items():
-                full = f"{cn}.{pn}"
-                if port.type is VarType.STRING or port.causality is Causality.PARAMETER:
-                    continue
-                if pats is None:
-                    take = port.causality is Causality.OUTPUT and not port.is_array
-                else:
-                    take = any(fnmatch.fnmatchcase(full, p) for p in pats)
-                if take:
-                    chosen.append((pn, port))
+            chosen = recorded_ports(cn, comp, pats)
             if not chosen:
                 continue
             slots: list[tuple[bool, int]] = []

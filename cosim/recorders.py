@@ -38,8 +38,8 @@ from typing import Any
 import numpy as np
 
 from .errors import ComponentError, ParameterError, WiringError
-from .observers import Observer, RunInfo, recordable_ports
-from .ports import Causality, VarType
+from .observers import Observer, RunInfo, recordable_ports, recorded_ports
+from .ports import VarType
 from .result import FORMAT, FORMAT_VERSION, Result, json_default
 
 __all__ = ["HDF5Recorder", "DEFAULT_CHUNK_BYTES"]
@@ -101,19 +101,14 @@ class HDF5Recorder(Observer):
         units, descriptions = {}, {}
         for cn, comp in comps.items():
             chosen = []
-            for pn, port in comp.ports.items():
-                if port.type is VarType.STRING or port.causality is Causality.PARAMETER:
-                    continue
+            for pn, port in recorded_ports(cn, comp, pats):
                 full = f"{cn}.{pn}"
-                take = (port.causality is Causality.OUTPUT and not port.is_array) if pats is None else \
-                    any(fnmatch.fnmatchcase(full, p) for p in pats)
-                if take:
-                    chosen.append(pn)
-                    self.names.append(full)
-                    self.shapes.append(tuple(port.shape))
-                    self.vtypes.append(port.type)
-                    units[full] = port.unit
-                    descriptions[full] = port.description
+                chosen.append(pn)
+                self.names.append(full)
+                self.shapes.append(tuple(port.shape))
+                self.vtypes.append(port.type)
+                units[full] = port.unit
+                descriptions[full] = port.description
             if chosen:
                 self.getters.append(comp.make_getter(chosen))
                 self._counts.append(len(chosen))
