@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import fnmatch
 import math
+import operator
 import sys
 from collections.abc import Callable, Sequence
 from typing import Any
@@ -38,7 +39,7 @@ from .errors import ComponentError, ParameterError, WiringError
 from .ports import Causality, Port, VarType
 from .result import Result
 
-__all__ = ["RunInfo", "Observer", "ResultRecorder", "ProgressBar"]
+__all__ = ["RunInfo", "Observer", "ResultRecorder", "ProgressBar", "port_reader", "recorded_ports"]
 
 
 @attrs.frozen
@@ -94,6 +95,34 @@ def recorded_ports(comp_name: str, comp: Component, patterns: Sequence[str] | No
         if take:
             chosen.append((pn, port))
     return chosen
+
+
+def port_reader(comp: Component, names: Sequence[str]) -> Callable[[], Sequence[Any]]:
+    """A callable returning the current values of ``names`` for a recorder that copies them
+    at once into its own buffers: a native component's attributes as they are (no copy of
+    its arrays), any other component's through its getter."""
+    if type(comp).make_getter is not Component.make_getter:
+        return comp.make_getter(names)
+    if len(names) == 1:
+        one = operator.attrgetter(names[0])
+        return lambda: (one(comp),)
+    many = operator.attrgetter(*names)
+    return lambda: many(comp)
+
+
+#: arrays up to this size are summed as Python floats in the finiteness check of a row
+#: (cheaper than a numpy reduction for a few values)
+SMALL_ARRAY = 16
+
+
+def row_total(scalars: Sequence[Any], arrays: Sequence[np.ndarray], small: Sequence[bool]) -> float:
+    """A sum over a recorded row (``scalars`` and the rows just stored in ``arrays``) that is
+    finite when every value is: a NaN or Inf makes it non-finite; so may an overflow, which
+    the caller then resolves value by value."""
+    total = sum(scalars)
+    for row, flat in zip(arrays, small):
+        total += sum(row.tolist()) if flat else float(row.sum())
+    return float(total)
 
 
 class ResultRecorder(Observer):
@@ -156,7 +185,7 @@ class ResultRecorder(Observer):
                     self.scalar_names.append(full)
                     self.scalar_types.append(port.type)
             all_scalar = not any(a for a, _ in slots)
-            self.plan.append((comp.make_getter([pn for pn, _ in chosen]), slots, all_scalar))
+            self.plan.append((port_reader(comp, [pn for pn, _ in chosen]), slots, all_scalar))
         width = len(self.scalar_names) + 1 + sum(a[0].size for a in self.arrays)
         need = 8.0 * n_rows * width
         if need > memory_limit():
@@ -165,6 +194,7 @@ class ResultRecorder(Observer):
                 f"limit of {memory_limit() / 1e9:.3g} GB (PILECOSIM_MEMORY_LIMIT); stream to a file "
                 "(output='result.h5', memory bounded by a chunk), record fewer ports, or raise record_every")
         self.arrays = [np.zeros((n_rows, *a.shape[1:])) for a in self.arrays]
+        self.small = [a.ndim == 2 and a.shape[1] <= SMALL_ARRAY for a in self.arrays]
         self.scalars = np.zeros((n_rows, len(self.scalar_names)))
         self.time = np.zeros(n_rows)
         self.rows = 0
@@ -204,17 +234,19 @@ class ResultRecorder(Observer):
                         arrays[j][row] = v
                     else:
                         buf.append(v)
-        self.scalars[row] = buf
+        if buf:
+            self.scalars[row] = buf
         self.rows += 1
         if self.check_finite:
-            # plain sum: overflows to inf (then each value is checked) where fsum would raise
-            if buf and not math.isfinite(sum(abs(float(v)) for v in buf)):
+            rows = [a[row] for a in arrays]
+            # plain sums: overflow to inf (then each value is checked) where fsum would raise
+            if not math.isfinite(row_total(buf, rows, self.small)):
                 for name, v in zip(self.scalar_names, buf):
                     if not math.isfinite(v):
                         _non_finite(name, t)
-            for name, arr in zip(self.array_names, arrays):
-                if not np.isfinite(arr[row]).all():
-                    _non_finite(name, t)
+                for name, r in zip(self.array_names, rows):
+                    if not np.isfinite(r).all():
+                        _non_finite(name, t)
 
     def result(self, metadata: dict[str, Any] | None = None) -> Result:
         """The histories recorded so far (views of the buffers, no copy of the arrays)."""

@@ -38,7 +38,7 @@ from typing import Any
 import numpy as np
 
 from .errors import ComponentError, ParameterError, WiringError
-from .observers import Observer, RunInfo, recordable_ports, recorded_ports
+from .observers import SMALL_ARRAY, Observer, RunInfo, port_reader, recordable_ports, recorded_ports, row_total
 from .ports import VarType
 from .result import FORMAT, FORMAT_VERSION, Result, json_default
 
@@ -110,7 +110,7 @@ class HDF5Recorder(Observer):
                 units[full] = port.unit
                 descriptions[full] = port.description
             if chosen:
-                self.getters.append(comp.make_getter(chosen))
+                self.getters.append(port_reader(comp, chosen))
                 self._counts.append(len(chosen))
         width = sum(math.prod(s) if s else 1 for s in self.shapes) + 1
         if self.chunk_rows is None:
@@ -124,6 +124,7 @@ class HDF5Recorder(Observer):
         self.t_buf = np.zeros(c)
         self.s_buf = np.zeros((c, len(self.scalar_idx)))
         self.a_bufs = [np.zeros((c, *self.shapes[j])) for j in self.array_idx]
+        self.small = [len(self.shapes[j]) == 1 and self.shapes[j][0] <= SMALL_ARRAY for j in self.array_idx]
         self.k = 0  # rows in the buffer
         self.rows = self.flushed = 0
         slots, si, ai = [], 0, 0
@@ -198,10 +199,11 @@ class HDF5Recorder(Observer):
                         a_bufs[j][k] = v
                     else:
                         row.append(v)
-        self.s_buf[k] = row
-        if self.check_finite:
-            bad = row and not math.isfinite(sum(abs(float(v)) for v in row))
-            if bad or not all(np.isfinite(b[k]).all() for b in a_bufs):
+        if row:
+            self.s_buf[k] = row
+        if self.check_finite and not math.isfinite(row_total(row, [b[k] for b in a_bufs], self.small)):
+            bad = [v for v in row if not math.isfinite(v)] or [1 for b in a_bufs if not np.isfinite(b[k]).all()]
+            if bad:  # else a finite row whose sum overflowed
                 self._non_finite(k, t)
         self.k = k + 1
         self.rows += 1
