@@ -31,6 +31,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 import cosim.master  # noqa: E402
 from cosim.observers import Observer  # noqa: E402
 from cosim.plan import compile_plan  # noqa: E402
+from cosim.ports import Causality, VarType  # noqa: E402
 from scenarios.britannia import RECORD, SCENARIO  # noqa: E402
 
 
@@ -122,7 +123,9 @@ def run(stop: float, record: bool, direct: bool) -> tuple[dict[str, Any], Any]:
     finally:
         cosim.master.compile_plan = compile_plan  # type: ignore[assignment]
     wall = clocks.t1 - clocks.t0
-    return {"build": t_build, "init": clocks.t0 - t_run, "wall": wall, "costs": clocks.costs}, result
+    final = {f"{cn}.{pn}": np.array(c.get(pn), float) for cn, c in system.components.items()
+             for pn, p in c.ports.items() if p.causality is Causality.OUTPUT and p.type is VarType.REAL}
+    return {"build": t_build, "init": clocks.t0 - t_run, "wall": wall, "costs": clocks.costs, "final": final}, result
 
 
 def report(label: str, r: dict[str, Any], n: int, stop: float, per_call: float) -> float:
@@ -162,9 +165,11 @@ def main() -> None:
     m_old = report("baseline: generic getters/setters", old, n, args.stop, per_call)
     same = all(np.array_equal(res_new[k], res_old[k], equal_nan=True) for k in res_old) \
         and np.array_equal(res_new.time, res_old.time)
+    final = all(np.array_equal(new["final"][k], old["final"][k], equal_nan=True) for k in old["final"])
     print(f"ratios in this run: stepping wall baseline / direct = {old['wall'] / new['wall']:.2f}; "
-          f"master share baseline / direct = {m_old / m_new:.2f}; "
-          f"recorded results {'identical' if same else 'DIFFER'} ({len(res_old)} series)")
+          f"master share baseline / direct = {m_old / m_new:.2f}; recorded results "
+          f"{'identical' if same else 'DIFFER'} ({len(res_old)} series), every Real output at the end "
+          f"{'identical' if final else 'DIFFERS'} ({len(old['final'])} ports)")
 
 
 if __name__ == "__main__":
