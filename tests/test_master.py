@@ -506,3 +506,115 @@ def test_scripted_inputs_are_evaluated_on_the_master_time_grid():
                      record=["dut.u"])
     assert seen[:len(r.time)] == list(r.time)  # f(t0 + n*h), not f(t_{n-1} + h)
     np.testing.assert_array_equal(r["dut.u"], r.time)
+
+
+# ---------------------------------------------------------------- direct transfers (plan.py)
+@component
+class Flip(Component):
+    """State output y (3,) written into one of two buffers in turn (rebinding the attribute,
+    as the contact component does): y_{n+1} = u_n + (1, 2, 3)."""
+
+    u: np.ndarray = input_port(0.0, unit="m", shape=(3,))
+    y: np.ndarray = output_port(0.0, unit="m", shape=(3,))
+
+    def setup(self, start_time=0.0):
+        super().setup(start_time)
+        self._bufs = (np.zeros(3), np.zeros(3))
+        self._k = 0
+
+    def do_step(self, t, h):
+        self._k ^= 1
+        out = self._bufs[self._k]
+        np.add(self.u, (1.0, 2.0, 3.0), out=out)
+        self.y = out
+
+
+@component
+class Sum2(Component):
+    """Feedthrough: y1 = u (depends on u only), y2 = u + w (times, s); counts its evaluations."""
+
+    u: float = input_port(0.0, unit="s")
+    w: float = input_port(0.0, unit="s")
+    y1: float = output_port(0.0, unit="s", depends_on=("u",))
+    y2: float = output_port(0.0, unit="s", depends_on=("u", "w"))
+    calls: int = local_port(0)
+
+    def evaluate(self):
+        self.calls += 1
+        self.y1 = self.u
+        self.y2 = self.u + self.w
+
+    def do_step(self, t, h):
+        pass
+
+
+def flip_ring():
+    s = System("flips")
+    s.add("a", Flip())
+    s.add("b", Flip())
+    s.connect("a.y", "b.u")
+    s.connect("b.y", "a.u")
+    return s
+
+
+def test_direct_transfers_follow_rebound_outputs_and_never_alias_them(monkeypatch):
+    import functools
+
+    import cosim.master
+    from cosim.plan import Direct, compile_plan
+
+    runs = {}
+    for direct in (True, False):
+        monkeypatch.setattr(cosim.master, "compile_plan", functools.partial(compile_plan, direct=direct))
+        s = flip_ring()
+        runs[direct] = (s, s.run(0.01, 1e-3, record=["a.y", "b.u", "a.u"], progress=False))
+    s, r = runs[True]
+    # y of a after n steps: each pass through a component adds (1, 2, 3)
+    np.testing.assert_array_equal(r["a.y"], np.arange(11)[:, None] * np.array([1.0, 2.0, 3.0]))
+    for name in r:
+        np.testing.assert_array_equal(r[name], runs[False][1][name])  # the generic path, bit for bit
+    a, b = s["a"], s["b"]
+    assert not np.shares_memory(b.u, a._bufs[0]) and not np.shares_memory(b.u, a._bufs[1])
+    # the plan used the direct form for both connections
+    for c in (a, b):
+        c.setup(0.0)
+    plan = compile_plan(s, cosim.plan.Clock())
+    assert [type(op) for op in plan.propagate] == [Direct, Direct]
+
+
+def test_a_component_is_evaluated_once_when_its_inputs_arrive_from_two_sources():
+    s = System("two sources")
+    s.add("A", Clock())
+    s.add("C", Sum2())
+    s.add("Z", Clock())
+    s.add("p", Probe())
+    s.connect("A.y", "C.u")
+    s.connect("Z.y", "C.w")
+    s.connect("C.y2", "p.u")
+    s.run(0.005, 1e-3, record=[], progress=False)
+    # y2 at t_n saw both clocks at t_n; one evaluation per propagation: the initial one,
+    # one per component initialised, then one per point (6 points)
+    np.testing.assert_allclose(s["p"].seen, 2e-3 * np.arange(5), rtol=0, atol=1e-15)
+    assert s["C"].calls == 1 + 4 + 6
+
+
+@component
+class BadEvaluate(Double):
+    def evaluate(self):
+        if self.u > 0.0025:
+            raise ValueError("negative stiffness")
+        super().evaluate()
+
+
+def test_a_failure_inside_the_compiled_propagation_names_its_component():
+    s = System("blame")
+    s.add("clock", Clock())
+    s.add("dbl", BadEvaluate())
+    s.add("p", Probe())
+    s.connect("clock.y", "dbl.u")
+    s.connect("dbl.y", "p.u")
+    with pytest.raises(ComponentError, match=r"dbl.*t = 0\.003.*evaluate|dbl.*negative stiffness") as err:
+        s.run(0.01, 1e-3, record=["clock.y"], progress=False)
+    assert err.value.component == "dbl" and err.value.time == pytest.approx(0.003)
+    assert "negative stiffness" in str(err.value)
+    assert len(err.value.result.time) == 3
