@@ -12,7 +12,7 @@ components (what a run uses) and, as the baseline, with every transfer through t
 components' generic getters and setters (``compile_plan(direct=False)``, the path before
 issue 12); results are compared bit for bit.  Issue 12 target: 0.8 s simulated in < 5 s.
 
-Run:  python benchmarks/britannia.py [--stop 0.8] [--record] [--no-baseline]
+Run:  python benchmarks/britannia.py [--stop 0.8] [--record] [--no-baseline] [--repeats N]
 """
 
 from __future__ import annotations
@@ -152,16 +152,24 @@ def main() -> None:
     ap.add_argument("--stop", type=float, default=0.8, help="simulated time, s (default 0.8)")
     ap.add_argument("--record", action="store_true", help="record the scenario's default ports (default: nothing)")
     ap.add_argument("--no-baseline", action="store_true", help="skip the generic-transfer baseline run")
+    ap.add_argument("--repeats", type=int, default=1, help="interleaved runs of each variant, fastest kept (default 1)")
     args = ap.parse_args()
     n = round(args.stop / SCENARIO.step)
     per_call = wrapper_cost()
     print(f"britannia (default case): {args.stop:g} s simulated, h = {SCENARIO.step:g} s, {n} steps, "
           f"recording {'the default ports' if args.record else 'nothing'}")
-    new, res_new = run(args.stop, args.record, direct=True)
+    # interleaved repeats, the fastest of each kept: the machine's load changes as it goes
+    best: dict[bool, tuple[dict[str, Any], Any]] = {}
+    for _ in range(args.repeats):
+        for direct in ((True,) if args.no_baseline else (True, False)):
+            r = run(args.stop, args.record, direct)
+            if direct not in best or r[0]["wall"] < best[direct][0]["wall"]:
+                best[direct] = r
+    new, res_new = best[True]
     m_new = report("direct transfers (default)", new, n, args.stop, per_call)
     if args.no_baseline:
         return
-    old, res_old = run(args.stop, args.record, direct=False)
+    old, res_old = best[False]
     m_old = report("baseline: generic getters/setters", old, n, args.stop, per_call)
     same = all(np.array_equal(res_new[k], res_old[k], equal_nan=True) for k in res_old) \
         and np.array_equal(res_new.time, res_old.time)
