@@ -112,10 +112,15 @@ def stand_in(name: str, comp: Component) -> Component:
     return component(type(f"StandIn_{name}", (Component,), body))()
 
 
-def britannia_shaped() -> System:
+@functools.lru_cache(maxsize=1)
+def _britannia() -> System:
     from scenarios.britannia import SCENARIO
 
-    real = SCENARIO.make()
+    return SCENARIO.make()  # built once: only its ports and connections are read
+
+
+def britannia_shaped() -> System:
+    real = _britannia()
     system = System("britannia-shaped")
     for name, comp in real.components.items():
         system.add(name, stand_in(name, comp))
