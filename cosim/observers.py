@@ -25,8 +25,9 @@ in ``on_step`` and flush a chunk when it is full, write the status and close in 
 from __future__ import annotations
 
 import fnmatch
+import keyword
+import linecache
 import math
-import operator
 import sys
 from collections.abc import Callable, Sequence
 from typing import Any
@@ -39,7 +40,7 @@ from .errors import ComponentError, ParameterError, WiringError
 from .ports import Causality, Port, VarType
 from .result import Result
 
-__all__ = ["RunInfo", "Observer", "ResultRecorder", "ProgressBar", "port_reader", "recorded_ports"]
+__all__ = ["RunInfo", "Observer", "ResultRecorder", "ProgressBar", "recorded_ports", "row_writer"]
 
 
 @attrs.frozen
@@ -97,32 +98,62 @@ def recorded_ports(comp_name: str, comp: Component, patterns: Sequence[str] | No
     return chosen
 
 
-def port_reader(comp: Component, names: Sequence[str]) -> Callable[[], Sequence[Any]]:
-    """A callable returning the current values of ``names`` for a recorder that copies them
-    at once into its own buffers: a native component's attributes as they are (no copy of
-    its arrays), any other component's through its getter."""
-    if type(comp).make_getter is not Component.make_getter:
-        return comp.make_getter(names)
-    if len(names) == 1:
-        one = operator.attrgetter(names[0])
-        return lambda: (one(comp),)
-    many = operator.attrgetter(*names)
-    return lambda: many(comp)
-
-
 #: arrays up to this size are summed as Python floats in the finiteness check of a row
 #: (cheaper than a numpy reduction for a few values)
 SMALL_ARRAY = 16
 
+#: what a row writer stores: per component, (component, port names, per name (is_array, j)
+#: where j indexes the row's scalars or the array buffers)
+Entries = Sequence[tuple[Component, Sequence[str], Sequence[tuple[bool, int]]]]
 
-def row_total(scalars: Sequence[Any], arrays: Sequence[np.ndarray], small: Sequence[bool]) -> float:
-    """A sum over a recorded row (``scalars`` and the rows just stored in ``arrays``) that is
-    finite when every value is: a NaN or Inf makes it non-finite; so may an overflow, which
-    the caller then resolves value by value."""
-    total = sum(scalars)
-    for row, flat in zip(arrays, small):
-        total += sum(row.tolist()) if flat else float(row.sum())
-    return float(total)
+
+def row_writer(entries: Entries) -> Callable[[int, Sequence[np.ndarray]], tuple[list[Any], float]]:
+    """``write(k, arrays)``: the recorded values of the current point, the arrays stored into
+    row k of their buffers ``arrays[j]``, the scalars returned as a list (in the recorder's
+    order) with a sum over the stored array rows; ``sum(scalars) + that`` is finite when
+    every value is (a NaN or Inf makes it non-finite, and so may an overflow, which the
+    caller then resolves value by value; small arrays are summed as Python floats).
+
+    Compiled into one function, as the master's propagation is (:meth:`cosim.plan.Plan.
+    propagator`): a native component's ports are read as attributes, stored at once into
+    the recorder's buffers (so its arrays are not copied first); any other component's
+    through one call of its batched getter."""
+    names: dict[str, Any] = {}
+    body: list[str] = ["    s = []", "    t = 0.0"]
+
+    def store(j: int, value: str, shape: tuple[int, ...]) -> None:
+        body.append(f"    r = A[{j}]")
+        body.append(f"    r[k] = {value}")
+        small = len(shape) == 1 and shape[0] <= SMALL_ARRAY
+        body.append(f"    t += sum(r[k].tolist())" if small else "    t += float(r[k].sum())")
+
+    for i, (comp, port_names, slots) in enumerate(entries):
+        c = names[f"c{i}"] = comp
+        ports = comp.ports
+        native = type(c).make_getter is Component.make_getter and all(
+            n.isidentifier() and not keyword.iskeyword(n) for n in port_names)
+        if native:
+            values = [f"c{i}.{n}" for n in port_names]
+        else:
+            names[f"g{i}"] = comp.make_getter(list(port_names))
+            body.append(f"    v = g{i}()")
+            values = [f"v[{m}]" for m in range(len(port_names))]
+        scalars: list[str] = []
+        for n, (is_array, j), value in zip(port_names, slots, values):
+            if is_array:
+                if scalars:
+                    body.append(f"    s += ({', '.join(scalars)},)")
+                    scalars = []
+                store(j, value, tuple(ports[n].shape))
+            else:
+                scalars.append(value)
+        if scalars:
+            body.append(f"    s += ({', '.join(scalars)},)")
+    source = "\n".join(["def write(k, A):", *body, "    return s, t", ""])
+    filename = f"<cosim record {id(names):x}>"
+    linecache.cache[filename] = (len(source), None, source.splitlines(True), filename)
+    exec(compile(source, filename, "exec"), names)  # noqa: S102 - our own generated code
+    return names["write"]  # type: ignore[no-any-return]
 
 
 class ResultRecorder(Observer):
@@ -144,8 +175,8 @@ class ResultRecorder(Observer):
         self.scalar_types: list[VarType] = []
         self.array_names: list[str] = []
         self.arrays: list[np.ndarray] = []
-        # per component: (getter, [(is_array, index into scalars or arrays)], all scalar)
-        self.plan: list[tuple[Callable[[], list[Any]], list[tuple[bool, int]], bool]] = []
+        # per component: (component, port names, [(is_array, index into scalars or arrays)])
+        self.plan: list[tuple[Component, list[str], list[tuple[bool, int]]]] = []
         self.scalars = np.zeros((0, 0))
         self.time = np.zeros(0)
         self.rows = 0
@@ -184,8 +215,7 @@ class ResultRecorder(Observer):
                     slots.append((False, len(self.scalar_names)))
                     self.scalar_names.append(full)
                     self.scalar_types.append(port.type)
-            all_scalar = not any(a for a, _ in slots)
-            self.plan.append((port_reader(comp, [pn for pn, _ in chosen]), slots, all_scalar))
+            self.plan.append((comp, [pn for pn, _ in chosen], slots))
         width = len(self.scalar_names) + 1 + sum(a[0].size for a in self.arrays)
         need = 8.0 * n_rows * width
         if need > memory_limit():
@@ -194,7 +224,7 @@ class ResultRecorder(Observer):
                 f"limit of {memory_limit() / 1e9:.3g} GB (PILECOSIM_MEMORY_LIMIT); stream to a file "
                 "(output='result.h5', memory bounded by a chunk), record fewer ports, or raise record_every")
         self.arrays = [np.zeros((n_rows, *a.shape[1:])) for a in self.arrays]
-        self.small = [a.ndim == 2 and a.shape[1] <= SMALL_ARRAY for a in self.arrays]
+        self.write = row_writer(self.plan)
         self.scalars = np.zeros((n_rows, len(self.scalar_names)))
         self.time = np.zeros(n_rows)
         self.rows = 0
@@ -222,31 +252,19 @@ class ResultRecorder(Observer):
         naming the port)."""
         row = self.rows
         self.time[row] = t
-        buf: list[Any] = []
         arrays = self.arrays
-        for get, slots, all_scalar in self.plan:
-            values = get()
-            if all_scalar:
-                buf.extend(values)
-            else:
-                for (is_array, j), v in zip(slots, values):
-                    if is_array:
-                        arrays[j][row] = v
-                    else:
-                        buf.append(v)
+        buf, total = self.write(row, arrays)
         if buf:
             self.scalars[row] = buf
         self.rows += 1
-        if self.check_finite:
-            rows = [a[row] for a in arrays]
-            # plain sums: overflow to inf (then each value is checked) where fsum would raise
-            if not math.isfinite(row_total(buf, rows, self.small)):
-                for name, v in zip(self.scalar_names, buf):
-                    if not math.isfinite(v):
-                        _non_finite(name, t)
-                for name, r in zip(self.array_names, rows):
-                    if not np.isfinite(r).all():
-                        _non_finite(name, t)
+        # plain sums: overflow to inf (then each value is checked) where fsum would raise
+        if self.check_finite and not math.isfinite(sum(buf) + total):
+            for name, v in zip(self.scalar_names, buf):
+                if not math.isfinite(v):
+                    _non_finite(name, t)
+            for name, arr in zip(self.array_names, arrays):
+                if not np.isfinite(arr[row]).all():
+                    _non_finite(name, t)
 
     def result(self, metadata: dict[str, Any] | None = None) -> Result:
         """The histories recorded so far (views of the buffers, no copy of the arrays)."""

@@ -38,7 +38,7 @@ from typing import Any
 import numpy as np
 
 from .errors import ComponentError, ParameterError, WiringError
-from .observers import SMALL_ARRAY, Observer, RunInfo, port_reader, recordable_ports, recorded_ports, row_total
+from .observers import Observer, RunInfo, recordable_ports, recorded_ports, row_writer
 from .ports import VarType
 from .result import FORMAT, FORMAT_VERSION, Result, json_default
 
@@ -96,8 +96,7 @@ class HDF5Recorder(Observer):
         self.names: list[str] = []
         self.shapes: list[tuple[int, ...]] = []
         self.vtypes: list[VarType] = []
-        self.getters: list[Any] = []
-        self._counts: list[int] = []
+        recorded: list[tuple[Any, list[str]]] = []  # (component, its recorded ports)
         units, descriptions = {}, {}
         for cn, comp in comps.items():
             chosen = []
@@ -110,21 +109,19 @@ class HDF5Recorder(Observer):
                 units[full] = port.unit
                 descriptions[full] = port.description
             if chosen:
-                self.getters.append(port_reader(comp, chosen))
-                self._counts.append(len(chosen))
+                recorded.append((comp, chosen))
         width = sum(math.prod(s) if s else 1 for s in self.shapes) + 1
         if self.chunk_rows is None:
             self.chunk_rows = int(max(16, min(65536, DEFAULT_CHUNK_BYTES // (8 * width))))
         # no chunk longer than the run (HDF5 allocates whole chunks on disk)
         self.chunk_rows = c = int(max(1, min(self.chunk_rows, run.n_steps // self.every + 2)))
         # scalars share one float matrix (one store per row, as in ResultRecorder); arrays
-        # get their own buffers; per getter, where each value goes
+        # get their own buffers; per component, where each value goes
         self.scalar_idx = [j for j, s in enumerate(self.shapes) if not s]
         self.array_idx = [j for j, s in enumerate(self.shapes) if s]
         self.t_buf = np.zeros(c)
         self.s_buf = np.zeros((c, len(self.scalar_idx)))
         self.a_bufs = [np.zeros((c, *self.shapes[j])) for j in self.array_idx]
-        self.small = [len(self.shapes[j]) == 1 and self.shapes[j][0] <= SMALL_ARRAY for j in self.array_idx]
         self.k = 0  # rows in the buffer
         self.rows = self.flushed = 0
         slots, si, ai = [], 0, 0
@@ -135,12 +132,11 @@ class HDF5Recorder(Observer):
             else:
                 slots.append((False, si))
                 si += 1
-        self.plan = []
-        j = 0
-        for get, count in zip(self.getters, self._counts):
-            sl = slots[j:j + count]
-            self.plan.append((get, sl, not any(x for x, _ in sl)))
-            j += count
+        plan, j = [], 0
+        for comp, chosen in recorded:
+            plan.append((comp, chosen, slots[j:j + len(chosen)]))
+            j += len(chosen)
+        self.write = row_writer(plan)
 
         self.path.parent.mkdir(parents=True, exist_ok=True)
         part = self.path.with_name(f".{self.path.name}.part-{os.getpid()}")
@@ -187,21 +183,11 @@ class HDF5Recorder(Observer):
         Inf ends the run (ComponentError naming the port), the rows before it flushed."""
         k = self.k
         self.t_buf[k] = t
-        row: list[Any] = []
         a_bufs = self.a_bufs
-        for get, slots, all_scalar in self.plan:
-            values = get()
-            if all_scalar:
-                row.extend(values)
-            else:
-                for (is_array, j), v in zip(slots, values):
-                    if is_array:
-                        a_bufs[j][k] = v
-                    else:
-                        row.append(v)
+        row, total = self.write(k, a_bufs)
         if row:
             self.s_buf[k] = row
-        if self.check_finite and not math.isfinite(row_total(row, [b[k] for b in a_bufs], self.small)):
+        if self.check_finite and not math.isfinite(sum(row) + total):
             bad = [v for v in row if not math.isfinite(v)] or [1 for b in a_bufs if not np.isfinite(b[k]).all()]
             if bad:  # else a finite row whose sum overflowed
                 self._non_finite(k, t)
