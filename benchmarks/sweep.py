@@ -1,20 +1,32 @@
 """Wall time of a sweep of 8 single-blow cases: a Dask LocalCluster of 2 worker processes
 against the serial sweep in this process, in the same run, as a ratio (target >= 1.8x).
 
-The 8 cases: penetration 40 and 50.5 m x blow energy 18, 24, 30, 36 kJ, each run to a
-short stop time (default 10 ms) so that the benchmark takes seconds.  The cluster is
-started and its workers import the scenario before the timed sweep (printed apart: an
-engineer's sweep of 20 one-second blows pays it once); every case is run in both sweeps
-(fresh output directories, nothing skipped) and their key numbers are compared.
+The 8 cases: penetration 40 and 50.5 m x blow energy 18, 24, 30, 36 kJ, each run to the
+scenario's own stop time (50 ms: the blow, its rebound and the stress wave's first round
+trips; 5,000 macro steps of 10 us), recording what the scenario records and writing each
+case's result file, as ``cosim sweep single_blow`` does.
+
+What is timed, and what is not:
+- The cluster's start and each worker's first case (imports, numba's cache loading, the
+  first build) are timed apart and printed as "warm-up": a sweep pays them once per worker
+  whatever its length.  The serial sweep's process has paid its own warm-up before the
+  clock starts too (one throw-away case), so both ways are timed warm.
+- The two ways alternate ``--repeats`` times (default 3) in fresh output directories
+  (nothing skipped); the median and the spread of each are printed, and the ratio of the
+  medians.  Their key numbers are compared case by case.
+- Every case's manifest carries its wall time and its process's CPU time: the per-case
+  wall serial vs on a worker, and the CPU time each, separate "the case costs more on a
+  worker" (Dask's own threads in the worker) from "the worker did not get a whole core"
+  (other programs on the machine).  The ideal is printed too: the serial sweep's time over
+  the busiest worker's share of the same per-case costs.  With other programs running
+  (the load average is printed) the wall ratio falls well short of it.
 
 Like Dask's workers (its nanny sets OMP/OPENBLAS/MKL_NUM_THREADS=1 before they start),
 this process runs BLAS on one thread, set before numpy loads: each case then does the
 same arithmetic in both sweeps, so the key numbers agree to the last bit, and the ratio
-compares one core per case with one core per case.  (With multi-threaded BLAS the serial
-sweep's numbers differ from the workers' in the last digits, about 1e-14 relative, from
-the order of the sums in the dense solves.)
+compares one core per case with one core per case.
 
-Run:  python benchmarks/sweep.py [--stop 0.01] [--workers 2] [--repeats 1]
+Run:  python benchmarks/sweep.py [--stop 0.05] [--workers 2] [--repeats 3]
 """
 
 from __future__ import annotations
@@ -22,19 +34,28 @@ from __future__ import annotations
 import argparse
 import logging
 import os
+import statistics
 import sys
 import tempfile
 import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS"):
     os.environ[_var] = "1"
 
-from cosim.sweep import sweep  # noqa: E402
+from cosim.sweep import run_case, sweep  # noqa: E402
 from scenarios.single_blow import SCENARIO  # noqa: E402
 
 GRID = {"penetration [m]": [40.0, 50.5], "E_blow [J]": [18e3, 24e3, 30e3, 36e3]}
+
+
+def warm_up(out_dir: str) -> tuple[int, float]:
+    """One short throw-away case in this process: imports, numba's cache, the first build."""
+    t0 = time.perf_counter()
+    run_case(SCENARIO, {"E_blow": 1e3}, f"warm-{os.getpid()}", out_dir, stop=1e-3, step=SCENARIO.step,
+             record=SCENARIO.record)
+    return os.getpid(), time.perf_counter() - t0
 
 
 def timed(**kw):
@@ -47,49 +68,83 @@ def timed(**kw):
     return wall, summary
 
 
+def spread(xs: list[float], unit: str = "s", fmt: str = "6.2f") -> str:
+    return (f"median {statistics.median(xs):{fmt}} {unit} (min {min(xs):{fmt}}, max {max(xs):{fmt}}, "
+            f"n = {len(xs)})")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--stop", type=float, default=0.01, help="simulated time per case [s]")
+    ap.add_argument("--stop", type=float, default=SCENARIO.stop_time, help="simulated time per case [s]")
     ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--repeats", type=int, default=1, help="best of N for each way")
+    ap.add_argument("--repeats", type=int, default=3, help="alternate the two ways this many times")
     args = ap.parse_args()
     from distributed import Client, LocalCluster
 
     n_steps = round(args.stop / SCENARIO.step)
-    print(f"sweep benchmark: 8 single-blow cases, {args.stop * 1e3:g} ms each ({n_steps} steps of "
-          f"{SCENARIO.step * 1e6:g} us), {args.workers} workers against serial; best of {args.repeats}")
-    t0 = time.perf_counter()
-    cluster = LocalCluster(n_workers=args.workers, threads_per_worker=1, processes=True, dashboard_address=None,
-                           silence_logs=logging.ERROR)
-    client = Client(cluster)
-    client.run(lambda: __import__("scenarios.single_blow"))
-    start = time.perf_counter() - t0
-    try:
-        serial, dask = [], []
-        with tempfile.TemporaryDirectory() as tmp:
+    print(f"sweep benchmark: 8 single-blow cases, {args.stop * 1e3:g} ms simulated each ({n_steps} steps of "
+          f"{SCENARIO.step * 1e6:g} us), {args.workers} workers against serial, {args.repeats} repeats")
+    with tempfile.TemporaryDirectory() as tmp:
+        _, warm_here = warm_up(tmp)
+        t0 = time.perf_counter()
+        cluster = LocalCluster(n_workers=args.workers, threads_per_worker=1, processes=True,
+                               dashboard_address=None, silence_logs=logging.ERROR)
+        client = Client(cluster)
+        start = time.perf_counter() - t0
+        warm_workers = [w for _, w in client.run(warm_up, tmp).values()]
+        try:
+            walls = {"serial": [], "dask": []}
+            cases = {"serial": [], "dask": []}
+            loads, busy = [], []
             for i in range(args.repeats):
-                w, s_sum = timed(serial=True, out_dir=Path(tmp) / f"serial{i}", stop=args.stop)
-                serial.append(w)
-                w, d_sum = timed(scheduler=cluster.scheduler_address, out_dir=Path(tmp) / f"dask{i}", stop=args.stop)
-                dask.append(w)
+                for way in ("serial", "dask"):
+                    where = {"serial": True} if way == "serial" else {"scheduler": cluster.scheduler_address}
+                    cpu0 = time.process_time()
+                    w, summ = timed(out_dir=Path(tmp) / f"{way}{i}", stop=args.stop, **where)
+                    if way == "dask":
+                        busy.append((time.process_time() - cpu0) / w)
+                    walls[way].append(w)
+                    cases[way].append(summ)
+                    loads.append(os.getloadavg()[0])
             same = all(a[k] == b[k] or (a[k] != a[k] and b[k] != b[k])  # nan == nan here
+                       for s_sum, d_sum in zip(cases["serial"], cases["dask"])
                        for a, b in zip(s_sum, d_sum) for k in s_sum.key_numbers)
-            case_time = sum(r["elapsed"] for r in s_sum) / len(s_sum)
-            case_time_dask = sum(r["elapsed"] for r in d_sum) / len(d_sum)
-    finally:
-        client.close()
-        cluster.close()
-    ts, td = min(serial), min(dask)
-    print(f"  cluster start + workers import the scenario  {start:6.2f} s  (once per sweep, not in the ratio)")
-    print(f"  one case, mean: serial {case_time:6.3f} s, on a worker {case_time_dask:6.3f} s "
-          "(more on a worker: the two compete for the cores with whatever else runs)")
-    print(f"  serial sweep, this process                   {ts:6.2f} s")
-    print(f"  Dask sweep, {args.workers} workers                        {td:6.2f} s")
-    load = os.getloadavg()[0]
-    print(f"  machine: {os.cpu_count()} cores, load average {load:.1f} over the last minute"
-          + (" (other work competes for the cores: the ratio understates the speed-up)" if load > 1.5 else ""))
-    print(f"  speed-up serial / Dask = {ts / td:4.2f}x  (target >= 1.8x with 2 workers)")
-    print(f"  all {len(s_sum.key_numbers)} key numbers of every case identical serial vs Dask: {'yes' if same else 'NO'}")
+        finally:
+            client.close()
+            cluster.close()
+
+    def per_case(way: str, col: str) -> list[float]:
+        return [r[col] for summ in cases[way] for r in summ]
+
+    def mean(xs):
+        return sum(xs) / len(xs)
+
+    ts, td = statistics.median(walls["serial"]), statistics.median(walls["dask"])
+    cs_w, cs_c = mean(per_case("serial", "elapsed")), mean(per_case("serial", "cpu"))
+    cd_w, cd_c = mean(per_case("dask", "elapsed")), mean(per_case("dask", "cpu"))
+    n = len(cases["serial"][0])
+    # the serial sweep's time outside its cases (checks, manifests, summary) is paid once by
+    # either way; the cases themselves split over the workers, the busiest taking ceil(n/w)
+    overhead = ts - cs_w * n
+    ideal = ts / (overhead + cs_w * -(-n // args.workers))
+    print(f"  warm-up (not in the ratio): this process {warm_here:5.2f} s; cluster start {start:5.2f} s, then each "
+          f"worker's first case {', '.join(f'{w:.2f}' for w in warm_workers)} s (in parallel)")
+    print(f"  one case, serial:      wall {cs_w:6.3f} s, CPU {cs_c:6.3f} s  ({cs_c / cs_w:4.0%} of a core)")
+    print(f"  one case, on a worker: wall {cd_w:6.3f} s, CPU {cd_c:6.3f} s  ({cd_c / cd_w:4.0%} of a core; "
+          f"CPU {cd_c / cs_c:4.2f}x the serial case's)")
+    print(f"  serial sweep, this process   {spread(walls['serial'])}; outside the cases {overhead:5.2f} s")
+    print(f"  Dask sweep, {args.workers} workers        {spread(walls['dask'])}")
+    print(f"  this process (Dask's scheduler, nannies and client) used {statistics.median(busy):4.2f} of a core "
+          "during the Dask sweep (median)")
+    print(f"  machine: {os.cpu_count()} cores, load average over the last minute {min(loads):.1f}-{max(loads):.1f}"
+          + (" (other programs compete for the cores: the ratio understates the speed-up)"
+             if max(loads) > args.workers + 0.5 else ""))
+    ratios = [a / b for a, b in zip(walls["serial"], walls["dask"])]
+    print(f"  speed-up serial / Dask = {ts / td:4.2f}x (ratio of medians; per repeat "
+          f"{', '.join(f'{r:.2f}' for r in ratios)}); target >= 1.8x with 2 workers; "
+          f"{ideal:4.2f}x if each worker had a whole core and cases cost what they cost serially")
+    print(f"  all {len(cases['serial'][0].key_numbers)} key numbers of every case identical serial vs Dask: "
+          f"{'yes' if same else 'NO'}")
 
 
 if __name__ == "__main__":

@@ -224,11 +224,18 @@ def run_case(scenario: Scenario, parameters: Mapping[str, Any], key: str, cases_
     manifest: dict[str, Any] = {
         "key": key, "scenario": scenario.name, "parameters": params, "stop_time": stop, "step": step,
         "record": list(record) if record is not None else None, "status": "running", "error": None,
-        "traceback": None, "elapsed": None, "key_numbers": {}, "key_number_units": {}, "result": None,
+        "traceback": None, "elapsed": None, "cpu": None, "timings": {}, "key_numbers": {}, "key_number_units": {}, "result": None,
         "warnings": [], "host": socket.gethostname(), "pid": os.getpid(), "started": _now(), "finished": None,
     }
     _write_json(manifest_path, manifest)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
+    lap = [t0]
+
+    def mark(stage: str) -> None:  # wall time per stage, to see where a case's time goes
+        now = time.perf_counter()
+        manifest["timings"][stage] = now - lap[0]
+        lap[0] = now
+
     result = None
     try:
         with warnings.catch_warnings(record=True) as caught:
@@ -239,9 +246,11 @@ def run_case(scenario: Scenario, parameters: Mapping[str, Any], key: str, cases_
                 for ref, value in parameters.items():
                     if "." in ref:
                         system.set_parameter(ref, value)
+                mark("build")
                 tag = _CaseTag({"key": key, "scenario": scenario.name, "parameters": params})
                 result = system.run(stop, step, record=record, record_every=record_every, progress=False,
                                     output=str(result_path), observers=[tag, *observers])
+                mark("run")  # stepping and writing the result file
                 manifest["status"] = result.status
                 if result.status == "interrupted":
                     manifest["error"] = f"interrupted at t = {result.metadata.get('interrupted_at')} s"
@@ -264,9 +273,13 @@ def run_case(scenario: Scenario, parameters: Mapping[str, Any], key: str, cases_
                     for name, value in numbers.items():
                         manifest["key_numbers"][name] = _number(value)
                         manifest["key_number_units"][name] = getattr(value, "unit", "")
+                    mark("key_numbers")
         manifest["warnings"] = sorted({f"{w.category.__name__}: {w.message}" for w in caught})
     finally:
         manifest["elapsed"] = time.perf_counter() - t0
+        # this process's CPU time over the case (all its threads: a Dask worker's own threads
+        # too): against "elapsed" it shows how much of a core the case had
+        manifest["cpu"] = time.process_time() - c0
         manifest["finished"] = _now()
         if result_path.exists():
             manifest["result"] = result_path.name
@@ -310,7 +323,8 @@ def _load_manifest(path: Path) -> dict[str, Any] | None:
 class SweepSummary:
     """The outcome of a sweep: one row per case (a list of dicts, DataFrame-ready).
 
-    Row keys: ``case`` (position), ``key``, ``status``, ``elapsed`` (s), each parameter,
+    Row keys: ``case`` (position), ``key``, ``status``, ``elapsed`` (wall, s), ``cpu`` (the
+    running process's CPU time over the case, s), each parameter,
     each key number, ``error``, ``result`` (the case's result file, or ``None``) and
     ``skipped`` (completed by an earlier run).  ``units`` maps column names to units.
     """
@@ -342,7 +356,7 @@ class SweepSummary:
         return [r for r in self.rows if r["status"] not in ("pending",) and not _is_done(r["status"])]
 
     def columns(self) -> list[str]:
-        return ["case", "status", "elapsed", *self.parameters, *self.key_numbers, "error", "result", "key"]
+        return ["case", "status", "elapsed", "cpu", *self.parameters, *self.key_numbers, "error", "result", "key"]
 
     def header(self, column: str) -> str:
         unit = self.units.get(column)
@@ -397,9 +411,9 @@ def _fmt(value: Any, unit: str) -> str:
 def _row(case: Case, manifest: Mapping[str, Any] | None, skipped: bool = False) -> dict[str, Any]:
     row: dict[str, Any] = {"case": case.index, "key": case.key, **dict(case.parameters)}
     if manifest is None:
-        row.update(status="pending", elapsed=None, error=None, result=None, skipped=False)
+        row.update(status="pending", elapsed=None, cpu=None, error=None, result=None, skipped=False)
         return row
-    row.update(status=manifest.get("status"), elapsed=manifest.get("elapsed"), error=manifest.get("error"),
+    row.update(status=manifest.get("status"), elapsed=manifest.get("elapsed"), cpu=manifest.get("cpu"), error=manifest.get("error"),
                result=manifest.get("result"), skipped=skipped)
     for name, value in (manifest.get("key_numbers") or {}).items():
         row[_kn_column(name, case.parameters)] = value
@@ -663,7 +677,7 @@ def _summary(scenario: str, cases: Sequence[Case], manifests: Mapping[int, dict[
              interrupted: bool) -> SweepSummary:
     rows = [_row(c, manifests.get(c.index), c.index in skipped) for c in cases]
     key_numbers: list[str] = []
-    all_units = {"elapsed": "s", **units}
+    all_units = {"elapsed": "s", "cpu": "s", **units}
     for c in cases:
         m = manifests.get(c.index) or {}
         for k in m.get("key_numbers") or {}:

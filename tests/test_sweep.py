@@ -83,11 +83,14 @@ def test_serial_sweep_reproduces_plain_runs_and_writes_its_files(tmp_path):
         assert saved.metadata["sweep_case"]["parameters"] == {"spring.k": row["spring.k"], "m_b": row["m_b"]}
         assert row["max_error_x_a"] == float(TWO_MASS.key_numbers(direct)["max_error_x_a"])
         manifest = json.loads(Path(row["result"]).with_suffix(".json").read_text())
-        assert manifest["status"] == "completed" and manifest["elapsed"] > 0
+        assert manifest["status"] == "completed" and manifest["elapsed"] > 0 and manifest["cpu"] > 0
+        # the stages' wall times are consecutive laps of the case's clock: they add up to no more
+        assert set(manifest["timings"]) == {"build", "run", "key_numbers"}
+        assert 0 < sum(manifest["timings"].values()) <= manifest["elapsed"]
     with (tmp_path / "summary.csv").open() as fh:
         table = list(csv.DictReader(fh))
     assert len(table) == 4
-    assert {"spring.k [N/m]", "m_b [kg]", "elapsed [s]", "max_error_x_a [m]", "status"} <= set(table[0])
+    assert {"spring.k [N/m]", "m_b [kg]", "elapsed [s]", "cpu [s]", "max_error_x_a [m]", "status"} <= set(table[0])
     assert [float(t["max_error_x_a [m]"]) for t in table] == [r["max_error_x_a"] for r in summary]
     assert (tmp_path / "summary.png").stat().st_size > 0
     df = summary.to_dataframe()
