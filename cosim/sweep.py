@@ -596,14 +596,12 @@ def sweep(
         raise ParameterError(f"sweep: result_format={result_format!r}; use 'npz' or 'h5'")
     raw_cases, given_units = expand_cases(parameters)
     names = list(dict.fromkeys(n for c in raw_cases for n in c))
-    units = _check_cases(scenario, raw_cases, names, given_units)
     stop = float(scenario.stop_time if stop is None else stop)
     step = float(scenario.step if step is None else step)
     record = scenario.record if record is None else ([record] if isinstance(record, str) else list(record))
     record_every = scenario.record_every if record_every is None else record_every
     out = Path(out_dir) if out_dir is not None else Path("out") / f"sweep_{scenario.name}"
     cases_dir = out / "cases"
-    cases_dir.mkdir(parents=True, exist_ok=True)
 
     cases: list[Case] = []
     seen: dict[str, int] = {}
@@ -613,10 +611,6 @@ def sweep(
             raise ParameterError(f"sweep: case {i} {params} repeats case {seen[key]}; give each case once")
         seen[key] = i
         cases.append(Case(i, params, key))
-    _write_json(out / "sweep.json", {"scenario": scenario.name, "stop_time": stop, "step": step,
-                                     "record": list(record) if record is not None else None,
-                                     "record_every": record_every, "parameters": names,
-                                     "parameter_units": units, "n_cases": len(cases), "written": _now()})
 
     manifests: dict[int, dict[str, Any] | None] = {}
     skipped: set[int] = set()
@@ -628,6 +622,24 @@ def sweep(
             skipped.add(case.index)
         else:
             todo.append(case)
+
+    # a local cluster takes seconds to start (processes spawned, imports) and each worker's
+    # first case as long again (numba's cache, the first build): both run while this process
+    # checks the cases, instead of after
+    starting = None
+    if todo and not serial and scheduler is None:
+        starting = _start_local_cluster(workers or max(1, min(os.cpu_count() or 1, len(todo))), scenario)
+    try:
+        units = _check_cases(scenario, raw_cases, names, given_units)
+    except BaseException:
+        if starting is not None:
+            _close_cluster(starting)
+        raise
+    cases_dir.mkdir(parents=True, exist_ok=True)
+    _write_json(out / "sweep.json", {"scenario": scenario.name, "stop_time": stop, "step": step,
+                                     "record": list(record) if record is not None else None,
+                                     "record_every": record_every, "parameters": names,
+                                     "parameter_units": units, "n_cases": len(cases), "written": _now()})
 
     from tqdm.auto import tqdm
 
@@ -659,7 +671,7 @@ def sweep(
             except KeyboardInterrupt:  # between two cases: the summary is still written
                 interrupted = True
         else:
-            interrupted = _run_dask(scenario, todo, cases_dir, run_args, workers, scheduler, observers, done)
+            interrupted = _run_dask(scenario, todo, cases_dir, run_args, starting, scheduler, observers, done)
     finally:
         bar.close()
 
@@ -697,25 +709,69 @@ def _summary(scenario: str, cases: Sequence[Case], manifests: Mapping[int, dict[
 NO_WORKERS_TIMEOUT = 60.0
 
 
-def _run_dask(scenario: Scenario, todo: Sequence[Case], cases_dir: Path, run_args: dict[str, Any],
-              workers: int | None, scheduler: Any, observers: Any, done: Callable[[Case, dict[str, Any]], None]) -> bool:
-    """Run ``todo`` on Dask; return True if interrupted (Ctrl-C) before every case ended."""
+def _warm_worker(scenario: Scenario) -> None:
+    """Build the scenario with its defaults on a worker: its imports, numba's cache loading
+    and the first build's one-off costs are paid before the first case.  A scenario that
+    cannot be built is reported by the sweep's own checks, not here."""
     try:
-        from distributed import Client, LocalCluster, as_completed
-    except ImportError as exc:  # pragma: no cover - dask is a dependency
-        raise ParameterError("sweep: Dask is not installed (pip install 'dask[distributed]'); "
-                             "or run with serial=True / --serial") from exc
-    import logging
+        scenario.make()
+    except Exception:
+        pass
 
-    cluster = None
-    own_client = True
-    if scheduler is None:
-        n = workers or max(1, min(os.cpu_count() or 1, len(todo)))
-        with warnings.catch_warnings():  # its HTTP port taken by another cluster: it picks another
+
+def _start_local_cluster(n: int, scenario: Scenario) -> Any:
+    """Start a LocalCluster of ``n`` one-thread worker processes and warm its workers, in a
+    background thread; returns a future of ``(cluster, client)``."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    def start() -> tuple[Any, Any]:
+        import logging
+
+        from distributed import Client, LocalCluster
+
+        # its HTTP port taken by another cluster: it picks another.  (The filter is global while
+        # it stands; the checks running meanwhile in the main thread set none of their own.)
+        with warnings.catch_warnings():
             warnings.filterwarnings("ignore", r"Port \d+ is already in use", UserWarning)
             cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
                                    silence_logs=logging.ERROR)
-        client = Client(cluster)
+        try:
+            client = Client(cluster)
+            client.run(_warm_worker, scenario)
+        except BaseException:
+            cluster.close()
+            raise
+        return cluster, client
+
+    pool = ThreadPoolExecutor(1, thread_name_prefix="cosim-sweep-cluster")
+    future = pool.submit(start)
+    pool.shutdown(wait=False)
+    return future
+
+
+def _close_cluster(starting: Any) -> None:
+    """Close a cluster started by :func:`_start_local_cluster` (waits for its start)."""
+    try:
+        cluster, client = starting.result()
+    except Exception:
+        return
+    client.close()
+    cluster.close()
+
+
+def _run_dask(scenario: Scenario, todo: Sequence[Case], cases_dir: Path, run_args: dict[str, Any],
+              starting: Any, scheduler: Any, observers: Any, done: Callable[[Case, dict[str, Any]], None]) -> bool:
+    """Run ``todo`` on Dask (``starting``: the local cluster being started, else ``scheduler``);
+    return True if interrupted (Ctrl-C) before every case ended."""
+    try:
+        from distributed import Client, as_completed
+    except ImportError as exc:  # pragma: no cover - dask is a dependency
+        raise ParameterError("sweep: Dask is not installed (pip install 'dask[distributed]'); "
+                             "or run with serial=True / --serial") from exc
+    cluster = None
+    own_client = True
+    if starting is not None:
+        cluster, client = starting.result()
     elif isinstance(scheduler, Client):
         client, own_client = scheduler, False
     else:

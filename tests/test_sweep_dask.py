@@ -18,6 +18,7 @@ ROOT = Path(__file__).resolve().parents[1]
 # a second cluster (or another program) on the HTTP port: the scheduler takes another port
 pytestmark = pytest.mark.filterwarnings(r"ignore:Port \d+ is already in use")
 
+from cosim.errors import ParameterError  # noqa: E402
 from cosim.result import Result  # noqa: E402
 from cosim.sweep import sweep  # noqa: E402
 from scenarios.two_mass import SCENARIO as TWO_MASS  # noqa: E402
@@ -98,3 +99,21 @@ def test_a_cluster_without_workers_fails_the_cases_instead_of_waiting_for_ever(t
 
 def _manifest_of(out, row):
     return json.loads((out / "cases" / f"{row['key']}.json").read_text())
+
+
+def test_a_sweep_starts_its_own_local_cluster_and_closes_it(tmp_path, monkeypatch):
+    # the default of `cosim sweep`: sweep() starts a LocalCluster of workers=N processes (while
+    # it checks the cases) and closes it; a check that fails closes it too, before any case runs
+    monkeypatch.setattr(sys, "path", [p for p in sys.path if not (Path(p).name == "resources" and Path(p, "cosim").is_dir())])
+    grid = {"spring.k": [50.0, 200.0], "m_b": [1.0, 2.0]}
+    own = sweep(TWO_MASS, grid, workers=2, out_dir=tmp_path / "own", progress=False, plot=False)
+    serial = sweep(TWO_MASS, grid, serial=True, out_dir=tmp_path / "serial", progress=False, plot=False)
+    assert [r["status"] for r in own] == ["completed"] * 4
+    assert [r["max_error_x_a"] for r in own] == [r["max_error_x_a"] for r in serial]
+    assert os.getpid() not in {_manifest(r)["pid"] for r in own}
+    with pytest.raises(ParameterError, match="no component 'sprung'"):
+        sweep(TWO_MASS, {"sprung.k": [1.0]}, workers=2, out_dir=tmp_path / "bad", progress=False)
+    assert not (tmp_path / "bad" / "cases").exists()
+    import threading
+
+    assert not [t for t in threading.enumerate() if t.name.startswith("cosim-sweep-cluster")]
