@@ -295,24 +295,33 @@ def key_numbers(result: Any) -> dict[str, Quantity]:
 
 
 # ---------------------------------------------------------------------------- report files
-def write_report(result: Any, directory: Path, numbers: dict[str, Quantity] | None = None) -> list[Path]:
-    """The design-load report as text, JSON and CSV (name, value, unit) in ``directory``."""
+def write_report(result: Any, directory: Path, numbers: dict[str, Quantity] | None = None,
+                 echo: bool = False) -> list[Path]:
+    """The design-load report as text, JSON and CSV (name, value, unit) in ``directory``:
+    the numbers, the stiffness they rest on, and how they change across the stiffness sweep
+    (its table when ``britannia_stiffness_sweep.json`` is in ``directory``, else the command
+    that writes it).  ``echo``: also print the stiffness and sweep part (``cosim run``
+    prints the numbers themselves)."""
     from cosim.scenario import format_quantity
 
     numbers = numbers if numbers is not None else key_numbers(result)
     directory = Path(directory)
     K = float(numbers["interaction_stiffness"])
     rows = [(k, float(v), getattr(v, "unit", "")) for k, v in numbers.items()]
+    basis = stiffness_basis(K)
+    sweep_lines, sweep_json = _sweep_section(result, numbers, directory)
     j = directory / "britannia_design_loads.json"
-    j.write_text(json.dumps({"stiffness_N_per_m": K, "values": {k: {"value": v, "unit": u} for k, v, u in rows}},
-                            indent=1))
+    j.write_text(json.dumps({"stiffness_N_per_m": K, "stiffness_basis": basis,
+                             "values": {k: {"value": v, "unit": u} for k, v, u in rows},
+                             "stiffness_sweep": sweep_json}, indent=1))
     c = directory / "britannia_design_loads.csv"
     with c.open("w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(["name", "value", "unit"])
         w.writerows(rows)
     lines = [f"Design loads, sleeve SP2 (interaction stiffness {format_quantity(K, 'N/m')}, "
-             f"penetration {format_quantity(float(numbers['penetration']), 'm')})"]
+             f"penetration {format_quantity(float(numbers['penetration']), 'm')})",
+             f"  rests on K = {format_quantity(K, 'N/m')}: {basis}"]
     pairs = [("peak_sleeve_force", "rule_of_thumb_force"), ("peak_sleeve_moment", "rule_of_thumb_moment"),
              ("peak_acceleration_raw", "rule_of_thumb_acceleration"),
              ("peak_acceleration_filtered", "measured_peak_acceleration")]
@@ -322,9 +331,57 @@ def write_report(result: Any, directory: Path, numbers: dict[str, Quantity] | No
               "first_lateral_period", "energy_closure_error"):
         if k in numbers:
             lines.append(f"  {k:32s} {str(numbers[k]):>14s}")
+    lines += sweep_lines
+    if echo:
+        print("\n".join(["design-load report:", lines[1], *sweep_lines]))
     t = directory / "britannia_design_loads.txt"
     t.write_text("\n".join(lines) + "\n")
     return [t, j, c]
+
+
+def stiffness_basis(K: float) -> str:
+    """Where the interaction stiffness ``K`` (N/m) of a run comes from, in words."""
+    if K == STIFFNESS_CASES["shell"]:
+        return ("the default: the shell model's quasi-static stiffness of this pile in this sleeve "
+                "(docs/contact.md); the thesis's 2.1 GN/m is the case -p K=2.1e9")
+    if K == STIFFNESS_CASES["thesis"]:
+        return "the thesis's interaction stiffness (its chapter 5 reference case), given with -p K=2.1e9"
+    return f"given with -p K={K:g}; the default is the shell model's {STIFFNESS_CASES['shell'] / 1e9:g} GN/m"
+
+
+def _sweep_section(result: Any, numbers: dict[str, Quantity], directory: Path) -> tuple[list[str], dict[str, Any]]:
+    """How the design numbers change across the stiffness sweep: its table when its summary
+    (written by ``python -m scenarios.britannia_report sweep``) is in ``directory``, else the
+    command that writes it.  Never runs the sweep (six more blows)."""
+    from scenarios import britannia_report as R
+
+    K = float(numbers["interaction_stiffness"])
+    pen = float(numbers["penetration"])
+    inc = float(_param(result, "pile", "inclination", 1.0))
+    stop = float(result.time[-1])
+    command = R.sweep_command(stop, pen, inc, directory)
+    path = Path(directory) / R.SWEEP_FILE
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return ([f"  how these numbers change across the stiffness sweep "
+                 f"({', '.join(f'{k / 1e9:g}' for k in sorted(R.STIFFNESS_SWEEP))} GN/m): not run here "
+                 f"(six more blows); `{command}` runs it (on Dask; re-running skips finished cases), "
+                 "then the report includes its table"], {"present": False, "command": command})
+    lines = ["", R.sweep_table(data, rests_on=K)]
+    notes = []
+    o = data.get("options", {})
+    if o.get("penetration") != pen or o.get("inclination_deg") != inc:
+        notes.append(f"the sweep is for {o.get('penetration'):g} m and {o.get('inclination_deg'):g} deg, this run for "
+                     f"{pen:g} m and {inc:g} deg")
+    if not math.isclose(float(data.get("stop_time", math.nan)), stop, rel_tol=1e-9, abs_tol=0.5 * float(result.time[1] - result.time[0])):
+        notes.append(f"the sweep ran {data.get('stop_time'):g} s per case, this run {stop:g} s")
+    if K not in data.get("stiffness", []):
+        notes.append(f"this run's K = {K:g} N/m is not among the sweep's")
+    if notes:
+        lines.append("  note: " + "; ".join(notes) + f" (for this run's case: `{command}`)")
+    lines.append(f"  (from {path.name}, written by `{data.get('command', command)}`)")
+    return lines, {"present": True, "file": path.name, "matches_this_run": not notes, "notes": notes, **data}
 
 
 def plot(result: Any, directory: Path) -> list[Path]:
@@ -412,7 +469,7 @@ def plot(result: Any, directory: Path) -> list[Path]:
     import matplotlib.pyplot as plt
 
     plt.close("all")
-    paths += write_report(result, directory)
+    paths += write_report(result, directory, echo=True)
     return paths
 
 

@@ -1,8 +1,18 @@
-"""Britannia sweeps: Table 5.1 (work and impulse to the sleeve per stiffness) and Fig. 5.8
-(sleeve displacement against penetration at constant stiffness), from several runs.
+"""Britannia sweeps: how the design loads change with the interaction stiffness, Table 5.1
+(work and impulse to the sleeve per stiffness) and Fig. 5.8 (sleeve displacement against
+penetration at constant stiffness), from several runs.
 
+    python -m scenarios.britannia_report sweep [--out DIR] [--stop S] [--workers N | --serial]
     python -m scenarios.britannia_report table [--out DIR] [--stop S]
     python -m scenarios.britannia_report penetration [--out DIR] [--stop S] [--K N_PER_M]
+
+``sweep`` runs the blow at every interaction stiffness of ``STIFFNESS_SWEEP`` (0.21, 2.1,
+21, 210, 2,100 GN/m and the shell model's 0.214 GN/m, the default case) with
+:func:`cosim.sweep.sweep`, on a local Dask cluster by default, each case its own result
+file under ``DIR/britannia_stiffness_sweep/`` (re-running skips the cases already
+complete), and writes the design numbers against the stiffness to
+``britannia_stiffness_sweep.{txt,csv,json,png}`` in ``DIR``.  ``cosim run britannia``
+puts that table into its design-load report when the JSON is in its output directory.
 
 ``table`` runs 40 m penetration at 0.21, 2.1 and 21 GN/m, each for the first lateral
 natural period of the pile with that contact (:func:`scenarios.britannia.lateral_period`)
@@ -15,6 +25,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import json
 import math
 from pathlib import Path
 from typing import Any
@@ -24,7 +35,16 @@ import numpy as np
 from cosim.result import Result
 from scenarios import britannia as B
 
-__all__ = ["run_case", "table_5_1", "scaling_exponent", "main"]
+__all__ = ["run_case", "table_5_1", "scaling_exponent", "stiffness_sweep", "sweep_table", "STIFFNESS_SWEEP",
+           "SWEEP_NUMBERS", "SWEEP_FILE", "main"]
+
+#: the interaction stiffnesses of the design-load sweep (N/m), the report's default first
+STIFFNESS_SWEEP = (B.STIFFNESS_CASES["shell"], 0.21e9, 2.1e9, 21e9, 210e9, 2100e9)
+#: the design numbers whose change across the sweep the report states
+SWEEP_NUMBERS = ("peak_sleeve_force", "peak_sleeve_moment", "dynamic_impulse", "largest_peak_velocity_change",
+                 "peak_acceleration_raw", "peak_acceleration_filtered")
+#: the sweep's summary, in the output directory (cosim run britannia looks for it there)
+SWEEP_FILE = "britannia_stiffness_sweep.json"
 
 
 def run_case(out: Path, stop: float, progress: bool = True, **options: Any) -> Result:
@@ -83,17 +103,167 @@ def table_5_1(results: dict[float, Result]) -> tuple[list[dict[str, float]], str
     return rows, "\n".join(lines)
 
 
+def sweep_command(stop: float | None = None, penetration: float = 40.0, inclination_deg: float = 1.0,
+                  out: str | Path = "out") -> str:
+    """The command that writes the stiffness sweep for these options (quoted in the report)."""
+    cmd = "python -m scenarios.britannia_report sweep"
+    if str(out) != "out":
+        cmd += f" --out {out}"
+    if stop is not None and stop != B.SCENARIO.stop_time:
+        cmd += f" --stop {stop:g}"
+    if penetration != 40.0:
+        cmd += f" --penetration {penetration:g}"
+    if inclination_deg != 1.0:
+        cmd += f" --inclination {inclination_deg:g}"
+    return cmd
+
+
+def stiffness_sweep(out: str | Path, *, stop: float | None = None, stiffness: tuple[float, ...] = STIFFNESS_SWEEP,
+                    penetration: float = 40.0, inclination_deg: float = 1.0, workers: int | None = None,
+                    serial: bool = False, scheduler: Any = None, progress: bool | None = None) -> dict[str, Any]:
+    """Run the blow at each ``stiffness`` (N/m) with :func:`cosim.sweep.sweep` and write the
+    design numbers against the stiffness (``britannia_stiffness_sweep.{json,csv,txt,png}``
+    in ``out``); return the JSON's content.  The cases' files go to
+    ``out/britannia_stiffness_sweep/``; a re-run skips the cases already complete there.
+    Every number comes from the runs of this sweep (their key numbers), none is stored."""
+    from cosim.sweep import sweep
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    stop = float(B.SCENARIO.stop_time if stop is None else stop)
+    grid = {"K [N/m]": list(stiffness), "penetration [m]": [float(penetration)],
+            "inclination_deg [deg]": [float(inclination_deg)]}
+    summary = sweep(B.SCENARIO, grid, out_dir=out / "britannia_stiffness_sweep", stop=stop, workers=workers,
+                    serial=serial, scheduler=scheduler, progress=progress)
+    rows = sorted(summary.rows, key=lambda r: r["K"])
+    default_K = float(B.SCENARIO.options["K"])
+    data: dict[str, Any] = {
+        "scenario": B.SCENARIO.name, "stop_time": stop, "step": B.SCENARIO.step,
+        "options": {"penetration": float(penetration), "inclination_deg": float(inclination_deg)},
+        "default_stiffness": default_K,
+        "command": sweep_command(stop, penetration, inclination_deg, out),
+        "cases_dir": str(summary.out_dir),
+        "stiffness": [float(r["K"]) for r in rows],
+        "status": [str(r["status"]) for r in rows],
+        "units": {n: summary.units.get(n, "") for n in SWEEP_NUMBERS},
+        "numbers": {n: [_float(r.get(n)) for r in rows] for n in SWEEP_NUMBERS},
+    }
+    ok = [i for i, r in enumerate(rows) if r["status"] == "completed"]
+    data["slopes"] = {}
+    for n in SWEEP_NUMBERS:
+        Ks = [data["stiffness"][i] for i in ok]
+        ys = [data["numbers"][n][i] for i in ok]
+        good = [(k, y) for k, y in zip(Ks, ys) if math.isfinite(y) and y != 0.0]
+        data["slopes"][n] = scaling_exponent([k for k, _ in good], [y for _, y in good]) if len(good) >= 2 else math.nan
+    text = sweep_table(data)
+    (out / SWEEP_FILE).write_text(json.dumps(data, indent=1))
+    (out / "britannia_stiffness_sweep.txt").write_text(text + "\n")
+    with (out / "britannia_stiffness_sweep.csv").open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["K [N/m]", "status", *(f"{n} [{data['units'][n]}]" for n in SWEEP_NUMBERS)])
+        for i, K in enumerate(data["stiffness"]):
+            w.writerow([repr(K), data["status"][i], *(repr(data["numbers"][n][i]) for n in SWEEP_NUMBERS)])
+    sweep_figure(data, out / "britannia_stiffness_sweep.png")
+    return data
+
+
+def _float(value: Any) -> float:
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        return math.nan
+
+
+#: short column heads of the sweep table
+_HEADS = {"peak_sleeve_force": "peak F", "peak_sleeve_moment": "peak M", "dynamic_impulse": "impulse",
+          "largest_peak_velocity_change": "dv peak", "peak_acceleration_raw": "peak a raw",
+          "peak_acceleration_filtered": "peak a filt"}
+
+
+def sweep_table(data: dict[str, Any], rests_on: float | None = None) -> str:
+    """The stiffness sweep as text: one row per stiffness, each design number and its ratio
+    to the default stiffness's, then the log-log slope of each number against K."""
+    from cosim.scenario import format_quantity
+
+    units = data["units"]
+    default = data["default_stiffness"]
+    i0 = data["stiffness"].index(default) if default in data["stiffness"] else None
+    opts = data["options"]
+    lines = [f"Design loads across the interaction-stiffness sweep ({opts['penetration']:g} m penetration, "
+             f"{opts['inclination_deg']:g} deg inclination, {data['stop_time']:g} s simulated per case; "
+             f"ratio: to the {format_quantity(default, 'N/m')} case)",
+             f"{'K [GN/m]':>9s} " + " ".join(f"{_HEADS[n] + ' [' + units[n] + ']':>16s} {'ratio':>6s}"
+                                            for n in SWEEP_NUMBERS)]
+    for i, K in enumerate(data["stiffness"]):
+        cells = [f"{K / 1e9:9.4g}"]
+        for n in SWEEP_NUMBERS:
+            v = data["numbers"][n][i]
+            ref = data["numbers"][n][i0] if i0 is not None else math.nan
+            ratio = v / ref if ref not in (0.0,) and math.isfinite(ref) else math.nan
+            cells.append(f"{v:16.4g} {ratio:6.3g}")
+        mark = ""
+        if data["status"][i] != "completed":
+            mark = f"  ({data['status'][i]})"
+        elif rests_on is not None and K == rests_on:
+            mark = "  <- this report"
+        elif K == default:
+            mark = "  (default)"
+        lines.append(" ".join(cells) + mark)
+    lines.append("change with K, log-log slope over the sweep (1: proportional to K, 0: independent): "
+                 + ", ".join(f"{_HEADS[n]} {data['slopes'][n]:.2f}" for n in SWEEP_NUMBERS))
+    return "\n".join(lines)
+
+
+def sweep_figure(data: dict[str, Any], path: Path) -> Path:
+    """Each design number against the interaction stiffness, log axes, the default marked."""
+    from cosim.plotting import figure
+
+    fig, axes = figure(3, 2, figsize=(10, 9), squeeze=False)
+    K = np.array(data["stiffness"])
+    for ax, n in zip(axes.flat, SWEEP_NUMBERS):
+        y = np.abs(np.array(data["numbers"][n], dtype=float))
+        ax.loglog(K / 1e9, y, "o-")
+        if data["default_stiffness"] in data["stiffness"]:
+            ax.axvline(data["default_stiffness"] / 1e9, color="k", ls=":", lw=0.8, label="default (shell model)")
+            ax.legend(fontsize=7)
+        ax.set_xlabel("interaction stiffness K [GN/m]")
+        ax.set_ylabel(f"{n.replace('_', ' ')} [{data['units'][n]}]")
+        ax.grid(True, which="both", alpha=0.3)
+    opts = data["options"]
+    fig.suptitle(f"Britannia SP2 design loads against the interaction stiffness ({opts['penetration']:g} m, "
+                 f"{opts['inclination_deg']:g} deg, {data['stop_time']:g} s per case); |velocity change| on a log axis",
+                 fontsize=10)
+    fig.savefig(path, dpi=110)
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)
+    return Path(path)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("what", choices=("table", "penetration"))
+    ap.add_argument("what", choices=("sweep", "table", "penetration"))
     ap.add_argument("--out", default="out", help="directory for results, figures and tables (default out/)")
     ap.add_argument("--stop", type=float, default=None, help="simulated time per run, s (table: default the first lateral period)")
     ap.add_argument("--K", type=float, default=B.STIFFNESS_CASES["shell"], help="penetration: interaction stiffness, N/m")
+    ap.add_argument("--penetration", type=float, default=40.0, help="sweep: penetration, m")
+    ap.add_argument("--inclination", type=float, default=1.0, help="sweep: initial inclination, deg")
+    where = ap.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=int, help="sweep: processes of a local Dask cluster (default one per core)")
+    where.add_argument("--scheduler", metavar="ADDRESS", help="sweep: a running Dask scheduler")
+    where.add_argument("--serial", action="store_true", help="sweep: run the cases in this process")
     ap.add_argument("--no-progress", action="store_true")
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     progress = not args.no_progress
+    if args.what == "sweep":
+        data = stiffness_sweep(out, stop=args.stop, penetration=args.penetration, inclination_deg=args.inclination,
+                               workers=args.workers, serial=args.serial, scheduler=args.scheduler,
+                               progress=None if progress else False)
+        print(sweep_table(data))
+        print(f"wrote {out / SWEEP_FILE} and .txt, .csv, .png; cases in {data['cases_dir']}")
+        return 0 if all(s == "completed" for s in data["status"]) else 1
     if args.what == "table":
         results = {}
         for K in B.THESIS_TABLE_5_1:

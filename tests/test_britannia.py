@@ -379,3 +379,60 @@ def test_table_5_1_helpers(start):
     # before the first wave arrives nothing is passed to the sleeve
     got = transfer(r, t_arr)
     assert abs(got["work"]) < 1e-9 and got["impulse"] <= 1e-6 * abs(r["contact.F_sleeve"][0, 0]) * t_arr
+
+
+# ----------------------------------------------------------------------------- the stiffness sweep
+def test_stiffness_sweep_report_equals_individual_runs_and_the_report_includes_it(tmp_path, monkeypatch):
+    import json
+
+    import cosim.sweep
+    from cosim.result import Result
+    from scenarios import britannia_report as R
+
+    stop = 5e-3  # past the first wave's arrival at the sleeve (3.9 ms): the dynamic numbers are not zero
+    Ks = (B.STIFFNESS_CASES["shell"], B.STIFFNESS_CASES["thesis"])
+    # serial: this process's BLAS, as the individual runs below (a Dask worker runs BLAS on
+    # one thread: equal to the last digits only; tests/test_sweep_dask.py holds Dask to serial)
+    data = R.stiffness_sweep(tmp_path, stop=stop, stiffness=Ks, serial=True, progress=False)
+    assert data["stiffness"] == sorted(Ks) and data["status"] == ["completed"] * 2
+    for i, K in enumerate(data["stiffness"]):
+        direct = B.key_numbers(B.SCENARIO.make(K=K).run(stop, B.SCENARIO.step, record=B.RECORD, progress=False))
+        for name in R.SWEEP_NUMBERS:
+            assert data["numbers"][name][i] == float(direct[name]), (K, name)
+            assert data["units"][name] == direct[name].unit
+        assert direct["dynamic_impulse"] > 0 and direct["peak_acceleration_raw"] > 0
+    assert data["slopes"]["dynamic_impulse"] == pytest.approx(R.scaling_exponent(
+        data["stiffness"], data["numbers"]["dynamic_impulse"]), rel=1e-12)
+    for suffix in (".txt", ".csv", ".png"):
+        assert (tmp_path / f"britannia_stiffness_sweep{suffix}").stat().st_size > 0
+
+    # a re-run runs nothing (every case is complete) and gives the same table
+    def no_run(*args, **kwargs):
+        raise AssertionError("a finished case ran again")
+
+    monkeypatch.setattr(cosim.sweep, "run_case", no_run)
+    assert R.stiffness_sweep(tmp_path, stop=stop, stiffness=Ks, serial=True, progress=False)["numbers"] == data["numbers"]
+
+    # the design-load report of the default case rests on the shell stiffness and carries the table
+    r = Result.load(_case_file(tmp_path, B.STIFFNESS_CASES["shell"]))
+    B.write_report(r, tmp_path)
+    text = (tmp_path / "britannia_design_loads.txt").read_text()
+    assert "rests on K = 214 MN/m: the default: the shell model" in text
+    assert "Design loads across the interaction-stiffness sweep" in text and "<- this report" in text
+    report = json.loads((tmp_path / "britannia_design_loads.json").read_text())
+    assert report["stiffness_sweep"]["matches_this_run"] and report["stiffness_sweep"]["stiffness"] == data["stiffness"]
+    # without the sweep's summary the report names the command that writes it
+    (tmp_path / R.SWEEP_FILE).unlink()
+    B.write_report(r, tmp_path)
+    text = (tmp_path / "britannia_design_loads.txt").read_text()
+    assert f"`python -m scenarios.britannia_report sweep --out {tmp_path} --stop 0.005` runs it" in text
+
+
+def _case_file(out, K):
+    """The result file of the sweep's case at stiffness ``K`` (from the cases' manifests)."""
+    import json
+
+    for m in (out / "britannia_stiffness_sweep" / "cases").glob("*.json"):
+        if json.loads(m.read_text())["parameters"]["K"] == K:
+            return m.with_suffix(".npz")
+    raise AssertionError(f"no case at K = {K}")
