@@ -227,11 +227,12 @@ def sweep_figure(data: dict[str, Any], path: Path) -> Path:
             ax.axvline(data["default_stiffness"] / 1e9, color="k", ls=":", lw=0.8, label="default (shell model)")
             ax.legend(fontsize=7)
         ax.set_xlabel("interaction stiffness K [GN/m]")
-        ax.set_ylabel(f"{n.replace('_', ' ')} [{data['units'][n]}]")
+        name = n.replace("_", " ")
+        ax.set_ylabel(f"|{name}| [{data['units'][n]}]" if n == "largest_peak_velocity_change" else f"{name} [{data['units'][n]}]")
         ax.grid(True, which="both", alpha=0.3)
     opts = data["options"]
     fig.suptitle(f"Britannia SP2 design loads against the interaction stiffness ({opts['penetration']:g} m, "
-                 f"{opts['inclination_deg']:g} deg, {data['stop_time']:g} s per case); |velocity change| on a log axis",
+                 f"{opts['inclination_deg']:g} deg, {data['stop_time']:g} s per case)",
                  fontsize=10)
     fig.savefig(path, dpi=110)
     import matplotlib.pyplot as plt
