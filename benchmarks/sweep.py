@@ -123,16 +123,18 @@ def main() -> None:
     cs_w, cs_c = mean(per_case("serial", "elapsed")), mean(per_case("serial", "cpu"))
     cd_w, cd_c = mean(per_case("dask", "elapsed")), mean(per_case("dask", "cpu"))
     n = len(cases["serial"][0])
-    # the serial sweep's time outside its cases (checks, manifests, summary) is paid once by
-    # either way; the cases themselves split over the workers, the busiest taking ceil(n/w)
-    overhead = ts - cs_w * n
-    ideal = ts / (overhead + cs_w * -(-n // args.workers))
+    # per repeat: the serial sweep's time outside its cases (checks, manifests, summary) is
+    # paid once by either way; the cases split over the workers, the busiest taking ceil(n/w)
+    overheads = [w - sum(r["elapsed"] for r in summ) for w, summ in zip(walls["serial"], cases["serial"])]
+    overhead = statistics.median(overheads)
+    ideal = statistics.median([w / (o + sum(r["elapsed"] for r in summ) / n * -(-n // args.workers))
+                               for w, o, summ in zip(walls["serial"], overheads, cases["serial"])])
     print(f"  warm-up (not in the ratio): this process {warm_here:5.2f} s; cluster start {start:5.2f} s, then each "
           f"worker's first case {', '.join(f'{w:.2f}' for w in warm_workers)} s (in parallel)")
     print(f"  one case, serial:      wall {cs_w:6.3f} s, CPU {cs_c:6.3f} s  ({cs_c / cs_w:4.0%} of a core)")
     print(f"  one case, on a worker: wall {cd_w:6.3f} s, CPU {cd_c:6.3f} s  ({cd_c / cd_w:4.0%} of a core; "
           f"CPU {cd_c / cs_c:4.2f}x the serial case's)")
-    print(f"  serial sweep, this process   {spread(walls['serial'])}; outside the cases {overhead:5.2f} s")
+    print(f"  serial sweep, this process   {spread(walls['serial'])}; outside the cases {overhead:5.2f} s (median)")
     print(f"  Dask sweep, {args.workers} workers        {spread(walls['dask'])}")
     print(f"  this process (Dask's scheduler, nannies and client) used {statistics.median(busy):4.2f} of a core "
           "during the Dask sweep (median)")
