@@ -14,6 +14,11 @@ What is timed, and what is not:
 - The two ways alternate ``--repeats`` times (default 3) in fresh output directories
   (nothing skipped); the median and the spread of each are printed, and the ratio of the
   medians.  Their key numbers are compared case by case.
+- A third way runs the same cases in ``--workers`` plain processes (concurrent.futures, no
+  Dask) in the same repeats: its ratio to serial is the ceiling on the day, what this
+  session gets of the cores (Linux shares the CPU between sessions, "autogroups", before
+  processes: with another session busy, two processes of ours get about the one core that
+  one process of ours gets), and Dask's wall against it is Dask's own cost.
 - Every case's manifest carries its wall time and its process's CPU time: the per-case
   wall serial vs on a worker, and the CPU time each, separate "the case costs more on a
   worker" (Dask's own threads in the worker) from "the worker did not get a whole core"
@@ -58,6 +63,20 @@ def warm_up(out_dir: str) -> tuple[int, float]:
     return os.getpid(), time.perf_counter() - t0
 
 
+def plain_case(args: tuple[dict, str, float]) -> float:
+    """One case in a plain worker process (no Dask): the machine's ceiling on the day."""
+    params, out_dir, stop = args
+    key = "plain-" + "-".join(f"{v:g}" for v in params.values())
+    return run_case(SCENARIO, params, key, out_dir, stop=stop, step=SCENARIO.step, record=SCENARIO.record)["elapsed"]
+
+
+def timed_plain(pool, out_dir: Path, stop: float) -> float:
+    cases = [{"penetration": p, "E_blow": e} for p in GRID["penetration [m]"] for e in GRID["E_blow [J]"]]
+    t0 = time.perf_counter()
+    list(pool.map(plain_case, [(c, str(out_dir), stop) for c in cases]))
+    return time.perf_counter() - t0
+
+
 def timed(**kw):
     t0 = time.perf_counter()
     summary = sweep(SCENARIO, GRID, progress=False, plot=False, **kw)
@@ -92,8 +111,13 @@ def main() -> None:
         client = Client(cluster)
         start = time.perf_counter() - t0
         warm_workers = [w for _, w in client.run(warm_up, tmp).values()]
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor
+
+        pool = ProcessPoolExecutor(args.workers, mp_context=multiprocessing.get_context("spawn"))
+        list(pool.map(warm_up, [tmp] * args.workers))
         try:
-            walls = {"serial": [], "dask": []}
+            walls = {"serial": [], "dask": [], "plain": []}
             cases = {"serial": [], "dask": []}
             loads, busy = [], []
             for i in range(args.repeats):
@@ -106,10 +130,12 @@ def main() -> None:
                     walls[way].append(w)
                     cases[way].append(summ)
                     loads.append(os.getloadavg()[0])
+                walls["plain"].append(timed_plain(pool, Path(tmp) / f"plain{i}", args.stop))
             same = all(a[k] == b[k] or (a[k] != a[k] and b[k] != b[k])  # nan == nan here
                        for s_sum, d_sum in zip(cases["serial"], cases["dask"])
                        for a, b in zip(s_sum, d_sum) for k in s_sum.key_numbers)
         finally:
+            pool.shutdown()
             client.close()
             cluster.close()
 
@@ -136,6 +162,9 @@ def main() -> None:
           f"CPU {cd_c / cs_c:4.2f}x the serial case's)")
     print(f"  serial sweep, this process   {spread(walls['serial'])}; outside the cases {overhead:5.2f} s (median)")
     print(f"  Dask sweep, {args.workers} workers        {spread(walls['dask'])}")
+    tp = statistics.median(walls["plain"])
+    print(f"  {args.workers} plain processes, no Dask  {spread(walls['plain'])}: speed-up {ts / tp:4.2f}x, "
+          "the ceiling on the day (what this session gets of the cores)")
     print(f"  this process (Dask's scheduler, nannies and client) used {statistics.median(busy):4.2f} of a core "
           "during the Dask sweep (median)")
     print(f"  machine: {os.cpu_count()} cores, load average over the last minute {min(loads):.1f}-{max(loads):.1f}"
@@ -144,7 +173,8 @@ def main() -> None:
     ratios = [a / b for a, b in zip(walls["serial"], walls["dask"])]
     print(f"  speed-up serial / Dask = {ts / td:4.2f}x (ratio of medians; per repeat "
           f"{', '.join(f'{r:.2f}' for r in ratios)}); target >= 1.8x with 2 workers; "
-          f"{ideal:4.2f}x if each worker had a whole core and cases cost what they cost serially")
+          f"{ideal:4.2f}x if each worker had a whole core and cases cost what they cost serially; "
+          f"Dask against plain processes {tp / td:4.2f}")
     print(f"  all {len(cases['serial'][0].key_numbers)} key numbers of every case identical serial vs Dask: "
           f"{'yes' if same else 'NO'}")
 
