@@ -18,8 +18,9 @@ Files, under ``out_dir`` (see ``docs/sweeps.md``)::
                         or cases/<key>.h5 with result_format="h5", where the run streams
                         it); also written for a failed or interrupted run, up to where it
                         stopped; the case in its metadata["sweep_case"]
-    cases/<key>.json    the case's manifest: parameters, status, error, elapsed time, key
-                        numbers; written atomically, "running" while the case runs
+    cases/<key>.json    the case's manifest: parameters, status, error, elapsed (wall) and
+                        CPU time, wall time per stage, key numbers; written atomically,
+                        "running" while the case runs
     summary.csv         one row per case: parameters, status, elapsed, key numbers (units in
                         the header)
     summary.png         the key numbers against the swept parameter
@@ -579,7 +580,9 @@ def sweep(
     ``scenario``: a Scenario or its registered name / ``module:attribute``.  Where:
     ``serial=True`` (this process, no Dask), ``scheduler=ADDRESS`` (a running Dask cluster;
     a ``distributed.Client`` is accepted too), or else a LocalCluster of ``workers``
-    processes (default: one per core, at most one per case).  ``stop``, ``step``,
+    processes (default: one per core, at most one per case; started in the background while
+    the cases are checked, each worker building the scenario once, and closed at the end).
+    ``stop``, ``step``,
     ``record``, ``record_every`` default to the scenario's.  ``out_dir`` defaults to
     ``out/sweep_<scenario>``; it must be reachable by the workers under the same path.
     ``observers(case)`` may give extra observers for each case's run (picklable).

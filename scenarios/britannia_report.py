@@ -199,7 +199,7 @@ def sweep_table(data: dict[str, Any], rests_on: float | None = None) -> str:
         for n in SWEEP_NUMBERS:
             v = data["numbers"][n][i]
             ref = data["numbers"][n][i0] if i0 is not None else math.nan
-            ratio = v / ref if ref not in (0.0,) and math.isfinite(ref) else math.nan
+            ratio = v / ref if math.isfinite(ref) and ref != 0.0 else math.nan
             cells.append(f"{v:16.4g} {ratio:6.3g}")
         mark = ""
         if data["status"][i] != "completed":
