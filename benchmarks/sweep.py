@@ -63,18 +63,19 @@ def warm_up(out_dir: str) -> tuple[int, float]:
     return os.getpid(), time.perf_counter() - t0
 
 
-def plain_case(args: tuple[dict, str, float]) -> float:
-    """One case in a plain worker process (no Dask): the machine's ceiling on the day."""
+def plain_case(args: tuple[dict, str, float]) -> tuple[float, float]:
+    """One case in a plain worker process (no Dask): its wall and CPU time."""
     params, out_dir, stop = args
     key = "plain-" + "-".join(f"{v:g}" for v in params.values())
-    return run_case(SCENARIO, params, key, out_dir, stop=stop, step=SCENARIO.step, record=SCENARIO.record)["elapsed"]
+    m = run_case(SCENARIO, params, key, out_dir, stop=stop, step=SCENARIO.step, record=SCENARIO.record)
+    return m["elapsed"], m["cpu"]
 
 
-def timed_plain(pool, out_dir: Path, stop: float) -> float:
+def timed_plain(pool, out_dir: Path, stop: float) -> tuple[float, list[tuple[float, float]]]:
     cases = [{"penetration": p, "E_blow": e} for p in GRID["penetration [m]"] for e in GRID["E_blow [J]"]]
     t0 = time.perf_counter()
-    list(pool.map(plain_case, [(c, str(out_dir), stop) for c in cases]))
-    return time.perf_counter() - t0
+    times = list(pool.map(plain_case, [(c, str(out_dir), stop) for c in cases]))
+    return time.perf_counter() - t0, times
 
 
 def timed(**kw):
@@ -119,7 +120,7 @@ def main() -> None:
         try:
             walls = {"serial": [], "dask": [], "plain": []}
             cases = {"serial": [], "dask": []}
-            loads, busy = [], []
+            loads, busy, plain_cases = [], [], []
             for i in range(args.repeats):
                 for way in ("serial", "dask"):
                     where = {"serial": True} if way == "serial" else {"scheduler": cluster.scheduler_address}
@@ -130,7 +131,9 @@ def main() -> None:
                     walls[way].append(w)
                     cases[way].append(summ)
                     loads.append(os.getloadavg()[0])
-                walls["plain"].append(timed_plain(pool, Path(tmp) / f"plain{i}", args.stop))
+                w, times = timed_plain(pool, Path(tmp) / f"plain{i}", args.stop)
+                walls["plain"].append(w)
+                plain_cases += times
             same = all(a[k] == b[k] or (a[k] != a[k] and b[k] != b[k])  # nan == nan here
                        for s_sum, d_sum in zip(cases["serial"], cases["dask"])
                        for a, b in zip(s_sum, d_sum) for k in s_sum.key_numbers)
@@ -160,6 +163,9 @@ def main() -> None:
     print(f"  one case, serial:      wall {cs_w:6.3f} s, CPU {cs_c:6.3f} s  ({cs_c / cs_w:4.0%} of a core)")
     print(f"  one case, on a worker: wall {cd_w:6.3f} s, CPU {cd_c:6.3f} s  ({cd_c / cd_w:4.0%} of a core; "
           f"CPU {cd_c / cs_c:4.2f}x the serial case's)")
+    cp_w, cp_c = mean([w for w, _ in plain_cases]), mean([c for _, c in plain_cases])
+    print(f"  one case, plain process: wall {cp_w:6.3f} s, CPU {cp_c:6.3f} s  ({cp_c / cp_w:4.0%} of a core; "
+          f"CPU {cp_c / cs_c:4.2f}x the serial case's: two cases side by side, no Dask)")
     print(f"  serial sweep, this process   {spread(walls['serial'])}; outside the cases {overhead:5.2f} s (median)")
     print(f"  Dask sweep, {args.workers} workers        {spread(walls['dask'])}")
     tp = statistics.median(walls["plain"])
