@@ -18,8 +18,9 @@ Files, under ``out_dir`` (see ``docs/sweeps.md``)::
                         or cases/<key>.h5 with result_format="h5", where the run streams
                         it); also written for a failed or interrupted run, up to where it
                         stopped; the case in its metadata["sweep_case"]
-    cases/<key>.json    the case's manifest: parameters, status, error, elapsed time, key
-                        numbers; written atomically, "running" while the case runs
+    cases/<key>.json    the case's manifest: parameters, status, error, elapsed (wall) and
+                        CPU time, wall time per stage, key numbers; written atomically,
+                        "running" while the case runs
     summary.csv         one row per case: parameters, status, elapsed, key numbers (units in
                         the header)
     summary.png         the key numbers against the swept parameter
@@ -85,6 +86,19 @@ class Case:
     index: int
     parameters: Mapping[str, Any]
     key: str
+    #: the case's stop time, s (given, or the scenario's default for the case's options)
+    stop: float = 0.0
+
+
+def _default_stop(scenario: Scenario, index: int, params: Mapping[str, Any]) -> float:
+    """The scenario's default stop time for a case's options (its ``comp.param`` values do
+    not change it); a case whose options the scenario cannot take is named."""
+    options = {k: v for k, v in params.items() if "." not in k and k in scenario.options}
+    try:
+        return scenario.stop(**options)
+    except (TypeError, ValueError) as exc:
+        raise ParameterError(f"sweep: case {index} {dict(params)}: no default stop time for its options "
+                             f"({exc}); give stop=") from exc
 
 
 def split_unit(name: str) -> tuple[str, str | None]:
@@ -224,11 +238,18 @@ def run_case(scenario: Scenario, parameters: Mapping[str, Any], key: str, cases_
     manifest: dict[str, Any] = {
         "key": key, "scenario": scenario.name, "parameters": params, "stop_time": stop, "step": step,
         "record": list(record) if record is not None else None, "status": "running", "error": None,
-        "traceback": None, "elapsed": None, "key_numbers": {}, "key_number_units": {}, "result": None,
+        "traceback": None, "elapsed": None, "cpu": None, "timings": {}, "key_numbers": {}, "key_number_units": {}, "result": None,
         "warnings": [], "host": socket.gethostname(), "pid": os.getpid(), "started": _now(), "finished": None,
     }
     _write_json(manifest_path, manifest)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
+    lap = [t0]
+
+    def mark(stage: str) -> None:  # wall time per stage, to see where a case's time goes
+        now = time.perf_counter()
+        manifest["timings"][stage] = now - lap[0]
+        lap[0] = now
+
     result = None
     try:
         with warnings.catch_warnings(record=True) as caught:
@@ -239,9 +260,11 @@ def run_case(scenario: Scenario, parameters: Mapping[str, Any], key: str, cases_
                 for ref, value in parameters.items():
                     if "." in ref:
                         system.set_parameter(ref, value)
+                mark("build")
                 tag = _CaseTag({"key": key, "scenario": scenario.name, "parameters": params})
                 result = system.run(stop, step, record=record, record_every=record_every, progress=False,
                                     output=str(result_path), observers=[tag, *observers])
+                mark("run")  # stepping and writing the result file
                 manifest["status"] = result.status
                 if result.status == "interrupted":
                     manifest["error"] = f"interrupted at t = {result.metadata.get('interrupted_at')} s"
@@ -264,9 +287,13 @@ def run_case(scenario: Scenario, parameters: Mapping[str, Any], key: str, cases_
                     for name, value in numbers.items():
                         manifest["key_numbers"][name] = _number(value)
                         manifest["key_number_units"][name] = getattr(value, "unit", "")
+                    mark("key_numbers")
         manifest["warnings"] = sorted({f"{w.category.__name__}: {w.message}" for w in caught})
     finally:
         manifest["elapsed"] = time.perf_counter() - t0
+        # this process's CPU time over the case (all its threads: a Dask worker's own threads
+        # too): against "elapsed" it shows how much of a core the case had
+        manifest["cpu"] = time.process_time() - c0
         manifest["finished"] = _now()
         if result_path.exists():
             manifest["result"] = result_path.name
@@ -310,7 +337,8 @@ def _load_manifest(path: Path) -> dict[str, Any] | None:
 class SweepSummary:
     """The outcome of a sweep: one row per case (a list of dicts, DataFrame-ready).
 
-    Row keys: ``case`` (position), ``key``, ``status``, ``elapsed`` (s), each parameter,
+    Row keys: ``case`` (position), ``key``, ``status``, ``elapsed`` (wall, s), ``cpu`` (the
+    running process's CPU time over the case, s), each parameter,
     each key number, ``error``, ``result`` (the case's result file, or ``None``) and
     ``skipped`` (completed by an earlier run).  ``units`` maps column names to units.
     """
@@ -342,7 +370,7 @@ class SweepSummary:
         return [r for r in self.rows if r["status"] not in ("pending",) and not _is_done(r["status"])]
 
     def columns(self) -> list[str]:
-        return ["case", "status", "elapsed", *self.parameters, *self.key_numbers, "error", "result", "key"]
+        return ["case", "status", "elapsed", "cpu", *self.parameters, *self.key_numbers, "error", "result", "key"]
 
     def header(self, column: str) -> str:
         unit = self.units.get(column)
@@ -397,9 +425,9 @@ def _fmt(value: Any, unit: str) -> str:
 def _row(case: Case, manifest: Mapping[str, Any] | None, skipped: bool = False) -> dict[str, Any]:
     row: dict[str, Any] = {"case": case.index, "key": case.key, **dict(case.parameters)}
     if manifest is None:
-        row.update(status="pending", elapsed=None, error=None, result=None, skipped=False)
+        row.update(status="pending", elapsed=None, cpu=None, error=None, result=None, skipped=False)
         return row
-    row.update(status=manifest.get("status"), elapsed=manifest.get("elapsed"), error=manifest.get("error"),
+    row.update(status=manifest.get("status"), elapsed=manifest.get("elapsed"), cpu=manifest.get("cpu"), error=manifest.get("error"),
                result=manifest.get("result"), skipped=skipped)
     for name, value in (manifest.get("key_numbers") or {}).items():
         row[_kn_column(name, case.parameters)] = value
@@ -565,7 +593,9 @@ def sweep(
     ``scenario``: a Scenario or its registered name / ``module:attribute``.  Where:
     ``serial=True`` (this process, no Dask), ``scheduler=ADDRESS`` (a running Dask cluster;
     a ``distributed.Client`` is accepted too), or else a LocalCluster of ``workers``
-    processes (default: one per core, at most one per case).  ``stop``, ``step``,
+    processes (default: one per core, at most one per case; started in the background while
+    the cases are checked, each worker building the scenario once, and closed at the end).
+    ``stop``, ``step``,
     ``record``, ``record_every`` default to the scenario's.  ``out_dir`` defaults to
     ``out/sweep_<scenario>``; it must be reachable by the workers under the same path.
     ``observers(case)`` may give extra observers for each case's run (picklable).
@@ -582,27 +612,21 @@ def sweep(
         raise ParameterError(f"sweep: result_format={result_format!r}; use 'npz' or 'h5'")
     raw_cases, given_units = expand_cases(parameters)
     names = list(dict.fromkeys(n for c in raw_cases for n in c))
-    units = _check_cases(scenario, raw_cases, names, given_units)
-    stop = float(scenario.stop() if stop is None else stop)
     step = float(scenario.step if step is None else step)
     record = scenario.record if record is None else ([record] if isinstance(record, str) else list(record))
     record_every = scenario.record_every if record_every is None else record_every
     out = Path(out_dir) if out_dir is not None else Path("out") / f"sweep_{scenario.name}"
     cases_dir = out / "cases"
-    cases_dir.mkdir(parents=True, exist_ok=True)
 
     cases: list[Case] = []
     seen: dict[str, int] = {}
     for i, params in enumerate(raw_cases):
-        key = case_key(scenario.name, params, stop, step, record)
+        case_stop = float(stop) if stop is not None else _default_stop(scenario, i, params)
+        key = case_key(scenario.name, params, case_stop, step, record)
         if key in seen:
             raise ParameterError(f"sweep: case {i} {params} repeats case {seen[key]}; give each case once")
         seen[key] = i
-        cases.append(Case(i, params, key))
-    _write_json(out / "sweep.json", {"scenario": scenario.name, "stop_time": stop, "step": step,
-                                     "record": list(record) if record is not None else None,
-                                     "record_every": record_every, "parameters": names,
-                                     "parameter_units": units, "n_cases": len(cases), "written": _now()})
+        cases.append(Case(i, params, key, case_stop))
 
     manifests: dict[int, dict[str, Any] | None] = {}
     skipped: set[int] = set()
@@ -614,6 +638,26 @@ def sweep(
             skipped.add(case.index)
         else:
             todo.append(case)
+
+    # a local cluster takes seconds to start (processes spawned, imports) and each worker's
+    # first case as long again (numba's cache, the first build): both run while this process
+    # checks the cases, instead of after
+    starting = None
+    if todo and not serial and scheduler is None:
+        starting = _start_local_cluster(workers or max(1, min(os.cpu_count() or 1, len(todo))), scenario)
+    try:
+        units = _check_cases(scenario, raw_cases, names, given_units)
+    except BaseException:
+        if starting is not None:
+            _close_cluster(starting)
+        raise
+    cases_dir.mkdir(parents=True, exist_ok=True)
+    stops = sorted({c.stop for c in cases})
+    _write_json(out / "sweep.json", {"scenario": scenario.name, "stop_time": stops[0] if len(stops) == 1 else stops,
+                                     "step": step,
+                                     "record": list(record) if record is not None else None,
+                                     "record_every": record_every, "parameters": names,
+                                     "parameter_units": units, "n_cases": len(cases), "written": _now()})
 
     from tqdm.auto import tqdm
 
@@ -628,7 +672,7 @@ def sweep(
             bar.set_postfix(failed=n_failed[0])
         bar.update(1)
 
-    run_args = dict(stop=stop, step=step, record=record, record_every=record_every, result_format=result_format)
+    run_args = dict(step=step, record=record, record_every=record_every, result_format=result_format)
     interrupted = False
     try:
         if not todo:
@@ -637,7 +681,8 @@ def sweep(
             try:
                 for case in todo:
                     extra = observers(case) if observers is not None else ()
-                    m = run_case(scenario, case.parameters, case.key, cases_dir, observers=extra, **run_args)
+                    m = run_case(scenario, case.parameters, case.key, cases_dir, observers=extra, stop=case.stop,
+                                 **run_args)
                     done(case, m)
                     if m["status"] == "interrupted":  # Ctrl-C in this process: stop the sweep
                         interrupted = True
@@ -645,7 +690,7 @@ def sweep(
             except KeyboardInterrupt:  # between two cases: the summary is still written
                 interrupted = True
         else:
-            interrupted = _run_dask(scenario, todo, cases_dir, run_args, workers, scheduler, observers, done)
+            interrupted = _run_dask(scenario, todo, cases_dir, run_args, starting, scheduler, observers, done)
     finally:
         bar.close()
 
@@ -663,7 +708,7 @@ def _summary(scenario: str, cases: Sequence[Case], manifests: Mapping[int, dict[
              interrupted: bool) -> SweepSummary:
     rows = [_row(c, manifests.get(c.index), c.index in skipped) for c in cases]
     key_numbers: list[str] = []
-    all_units = {"elapsed": "s", **units}
+    all_units = {"elapsed": "s", "cpu": "s", **units}
     for c in cases:
         m = manifests.get(c.index) or {}
         for k in m.get("key_numbers") or {}:
@@ -683,25 +728,69 @@ def _summary(scenario: str, cases: Sequence[Case], manifests: Mapping[int, dict[
 NO_WORKERS_TIMEOUT = 60.0
 
 
-def _run_dask(scenario: Scenario, todo: Sequence[Case], cases_dir: Path, run_args: dict[str, Any],
-              workers: int | None, scheduler: Any, observers: Any, done: Callable[[Case, dict[str, Any]], None]) -> bool:
-    """Run ``todo`` on Dask; return True if interrupted (Ctrl-C) before every case ended."""
+def _warm_worker(scenario: Scenario) -> None:
+    """Build the scenario with its defaults on a worker: its imports, numba's cache loading
+    and the first build's one-off costs are paid before the first case.  A scenario that
+    cannot be built is reported by the sweep's own checks, not here."""
     try:
-        from distributed import Client, LocalCluster, as_completed
-    except ImportError as exc:  # pragma: no cover - dask is a dependency
-        raise ParameterError("sweep: Dask is not installed (pip install 'dask[distributed]'); "
-                             "or run with serial=True / --serial") from exc
-    import logging
+        scenario.make()
+    except Exception:
+        pass
 
-    cluster = None
-    own_client = True
-    if scheduler is None:
-        n = workers or max(1, min(os.cpu_count() or 1, len(todo)))
-        with warnings.catch_warnings():  # its HTTP port taken by another cluster: it picks another
+
+def _start_local_cluster(n: int, scenario: Scenario) -> Any:
+    """Start a LocalCluster of ``n`` one-thread worker processes and warm its workers, in a
+    background thread; returns a future of ``(cluster, client)``."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    def start() -> tuple[Any, Any]:
+        import logging
+
+        from distributed import Client, LocalCluster
+
+        # its HTTP port taken by another cluster: it picks another.  (The filter is global while
+        # it stands; the checks running meanwhile in the main thread set none of their own.)
+        with warnings.catch_warnings():
             warnings.filterwarnings("ignore", r"Port \d+ is already in use", UserWarning)
             cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
                                    silence_logs=logging.ERROR)
-        client = Client(cluster)
+        try:
+            client = Client(cluster)
+            client.run(_warm_worker, scenario)
+        except BaseException:
+            cluster.close()
+            raise
+        return cluster, client
+
+    pool = ThreadPoolExecutor(1, thread_name_prefix="cosim-sweep-cluster")
+    future = pool.submit(start)
+    pool.shutdown(wait=False)
+    return future
+
+
+def _close_cluster(starting: Any) -> None:
+    """Close a cluster started by :func:`_start_local_cluster` (waits for its start)."""
+    try:
+        cluster, client = starting.result()
+    except Exception:
+        return
+    client.close()
+    cluster.close()
+
+
+def _run_dask(scenario: Scenario, todo: Sequence[Case], cases_dir: Path, run_args: dict[str, Any],
+              starting: Any, scheduler: Any, observers: Any, done: Callable[[Case, dict[str, Any]], None]) -> bool:
+    """Run ``todo`` on Dask (``starting``: the local cluster being started, else ``scheduler``);
+    return True if interrupted (Ctrl-C) before every case ended."""
+    try:
+        from distributed import Client, as_completed
+    except ImportError as exc:  # pragma: no cover - dask is a dependency
+        raise ParameterError("sweep: Dask is not installed (pip install 'dask[distributed]'); "
+                             "or run with serial=True / --serial") from exc
+    cluster = None
+    own_client = True
+    if starting is not None:
+        cluster, client = starting.result()
     elif isinstance(scheduler, Client):
         client, own_client = scheduler, False
     else:
@@ -718,7 +807,8 @@ def _run_dask(scenario: Scenario, todo: Sequence[Case], cases_dir: Path, run_arg
         for case in todo:
             extra = observers(case) if observers is not None else ()
             fut = client.submit(run_case, scenario, dict(case.parameters), case.key, str(cases_dir),
-                                observers=extra, key=f"cosim-case-{case.index}-{case.key}-{token}", **run_args)
+                                observers=extra, key=f"cosim-case-{case.index}-{case.key}-{token}",
+                                stop=case.stop, **run_args)
             futures[fut] = case
             pending.add(fut)
 
