@@ -28,7 +28,7 @@ not also be in ``Q_head``).  The step must satisfy both components' ``max_step()
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -43,7 +43,14 @@ from structural.sections import INCH, tube
 from structural.sleeve import SleeveGeometry
 from structural.soil import SoilProfile
 
-__all__ = ["Pile", "hammer_lateral_parameters"]
+__all__ = ["Pile", "hammer_lateral_parameters", "SCALAR_OUTPUTS", "ENERGY_OUTPUTS"]
+
+#: the scalar outputs in the order of the model's output buffer (kernels.PILE_SCALARS)
+SCALAR_OUTPUTS = ("w_head", "v_head", "u_head_x", "u_head_y", "N_head",
+                  "E_kin_axial", "E_strain_axial", "W_damp_axial", "W_ext_axial", "W_F_head",
+                  "E_kin_lateral", "E_strain_lateral", "W_damp_lateral", "W_ext_lateral", "W_Q_head", "W_sleeve")
+#: the outputs of the energy and work bookkeeping (:meth:`Pile.select_outputs`)
+ENERGY_OUTPUTS = frozenset(SCALAR_OUTPUTS[5:])
 
 
 def hammer_lateral_parameters(lateral: Any) -> dict[str, float]:
@@ -130,6 +137,8 @@ class Pile(Component):
     """Follower + pile in soil and water: Rayleigh-Love rod axially, Rayleigh beam laterally."""
 
     description = "Follower + pile + soil (Rayleigh-Love rod, Rayleigh beams in x and y, Novak soil; FDM)"
+    #: step on the compiled kernel (None: when numba is installed) or on the numpy path
+    kernel: ClassVar[bool | None] = None
 
     # ---------------------------------------------------------------- geometry
     pile_length: float = parameter(55.0, unit="m", description="pile length", validator=positive)
@@ -257,12 +266,33 @@ class Pile(Component):
     # ---------------------------------------------------------------- contract
     def setup(self, start_time: float = 0.0) -> None:
         super().setup(start_time)
-        self.model = PileModel(self.spec())
+        self.model = PileModel(self.spec(), kernel=self.kernel)
         m = self.model
-        self._gauges = m.gauge_elements()
         self.z_sleeve[...] = m.z[m.sleeve_nodes]
         self.z_nodes[...] = m.z
         self.z_mudline = self.model.spec.geometry.z_mudline
+        self._bind()
+        self._publish()
+
+    def _bind(self) -> None:
+        """Bind the array ports to the model's buffers: the sleeve inputs are its input rows
+        (a setter writes into them in place: no copy per step; an input rebound to another
+        array is copied by the model's step), the derived array outputs views of its output
+        buffer and the field outputs views of its state (getters copy arrays)."""
+        m = self.model
+        for name, row in zip(("q_sleeve_x", "q_sleeve_y", "q_sleeve_z"), m.input_rows):
+            row[:] = getattr(self, name)
+            setattr(self, name, row)
+        for name, view in m.out_views.items():
+            setattr(self, name, view)
+        self._fields = m.field_views() if m.kernel else None
+        self._scalars = m.out[: len(SCALAR_OUTPUTS)]
+
+    def select_outputs(self, names: frozenset[str] | None) -> None:
+        """Energy and work bookkeeping only when one of those outputs is read (``None``:
+        all); skipped, they read NaN for the whole run.  Other outputs and the motion are
+        the same either way."""
+        self.model.set_energies(names is None or not ENERGY_OUTPUTS.isdisjoint(names))
         self._publish()
 
     def initialise(self) -> None:
@@ -287,41 +317,13 @@ class Pile(Component):
         self._publish()
 
     def _publish(self) -> None:
-        # The derived array outputs live in buffers the model fills in place each step (the
-        # ports are views of them, bound once); the model rebinds (never mutates) its state
-        # arrays, so the field outputs are views of the state.  Getters copy arrays.
-        m = self.model
-        bufs = getattr(self, "_out_buffers", None)
-        if bufs is None or bufs[0] is not m:
-            ns = len(m.sleeve_index)
-            bufs = self._out_buffers = (m, np.zeros((ns, 2)), np.zeros((ns, 2)), np.zeros(3), np.zeros(m.n_nodes - 1),
-                                        np.zeros(ns), np.zeros(ns))
-            self.u_sleeve_x, self.u_sleeve_y = bufs[1][:, 0], bufs[1][:, 1]
-            self.du_sleeve_x, self.du_sleeve_y = bufs[2][:, 0], bufs[2][:, 1]
-            self.N_gauge = bufs[3]
-            self.e_strain_axial = bufs[4]
-            self.w_sleeve_z, self.v_sleeve_z = bufs[5], bufs[6]
-        self.v_head, self.N_head = m.outputs(self._gauges, bufs[1], bufs[2], bufs[3], bufs[4], bufs[5], bufs[6])
-        ax, lat = m.axial, m.lateral
-        w, u = ax.w, lat.w
-        self.w_head = float(w[0])
-        self.u_head_x = float(u[0, 0])
-        self.u_head_y = float(u[0, 1])
-        self.w_field = w
-        self.u_field_x = u[:, 0]
-        self.u_field_y = u[:, 1]
-        if m.energies:
-            self.E_kin_axial = ax.E_kin
-            self.E_strain_axial = ax.E_strain
-            self.W_damp_axial = ax.W_damp
-            self.W_ext_axial = ax.W_ext
-            self.W_F_head = m.W_F_head
-            self.E_kin_lateral = lat.E_kin
-            self.E_strain_lateral = lat.E_strain
-            self.W_damp_lateral = lat.W_damp
-            self.W_ext_lateral = lat.W_ext
-            self.W_Q_head = m.W_Q_head
-            self.W_sleeve = m.W_sleeve
+        # the model refreshed its output buffer; the array ports are views of it (bound
+        # once), the scalar ports take its head in one update of the instance dict
+        vars(self).update(zip(SCALAR_OUTPUTS, self._scalars.tolist()))
+        fields = self._fields
+        if fields is None:  # numpy path: the integrators rebind their state arrays each step
+            fields = self.model.field_views()
+        self.w_field, self.u_field_x, self.u_field_y = fields
 
     def get_state(self) -> Any:
         return self.model.state()

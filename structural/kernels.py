@@ -22,7 +22,7 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 
-__all__ = ["NUMBA", "P", "band", "half_bandwidth", "cholesky_band", "band_matvec", "pack", "cd_step", "cd_step_any", "pile_step", "pile_outputs", "band_solve", "cd_kick", "hammer_monitor", "hammer_contacts", "hammer_staggered", "hammer_evaluate", "hammer_step", "hammer_evaluate_step", "cd_step_diag", "modal_step", "dot", "compiled"]
+__all__ = ["NUMBA", "P", "band", "half_bandwidth", "cholesky_band", "band_matvec", "pack", "cd_step", "cd_step_any", "pile_step", "PILE_SCALARS", "PILE_STATE_ROWS", "band_solve", "cd_kick", "hammer_monitor", "hammer_contacts", "hammer_staggered", "hammer_evaluate", "hammer_step", "hammer_evaluate_step", "cd_step_diag", "modal_step", "dot", "compiled"]
 
 try:  # pragma: no cover - depends on the environment
     if os.environ.get("PILECOSIM_NO_NUMBA"):
@@ -170,67 +170,186 @@ def cd_step_any(h, f, w, w_prev, v, C, energies, out, tmp):
     return cd_step(h, f.ravel(), w.ravel(), w_prev.ravel(), v.ravel(), C, energies, o[0], o[1], o[2], o[3], tmp.ravel())
 
 
+#: rows of the packed pile state (:func:`pile_step`): w_{n+1}, w_n, v_{n+1/2}, v_{n-1/2}
+PILE_STATE_ROWS = 4
+#: the pile's scalar outputs, in the order :func:`pile_step` writes them to the head of ``out``;
+#: rows 5-15 are the energies and works (accumulated there: part of the state)
+PILE_SCALARS = ("w_head", "v_head", "u_head_x", "u_head_y", "N_head",
+                "E_kin_ax", "E_strain_ax", "W_damp_ax", "W_ext_ax", "W_F_head",
+                "E_kin_lat", "E_strain_lat", "W_damp_lat", "W_ext_lat", "W_Q_head", "W_sleeve")
+PILE_ENERGY0 = 5
+PILE_NSCALARS = len(PILE_SCALARS)
+
+
 @_jit
-def pile_step(h, F_head, Q_x, Q_y, q_x, q_y, q_z, s0, energies, C_ax, C_lat, f_ax, f_lat, g_ax, g_lat,
-              w, w_prev, v, u, u_prev, vu, out_ax, out_lat, tmp_ax, tmp_lat):
-    """A whole pile step in one call: the loads (gravity ``g``, ``F_head`` on node 0,
-    ``Q`` on node 0, sleeve forces ``q_x, q_y`` (lateral) and ``q_z`` (axial) on nodes
-    ``s0 ..``, written to ``f_ax``, ``f_lat``), the axial and the lateral :func:`cd_step` and
-    the works of ``F_head``, ``Q`` and ``q`` (x, y and z together).  Returns the axial and the
-    lateral energies (4 + 4) and the three works' increments."""
-    n = g_ax.shape[0]
-    for i in range(n):
-        f_ax[i] = g_ax[i]
-        f_lat[i, 0] = g_lat[i, 0]
-        f_lat[i, 1] = g_lat[i, 1]
-    f_ax[0] += F_head
-    f_lat[0, 0] += Q_x
-    f_lat[0, 1] += Q_y
-    ns = q_x.shape[0]
-    for i in range(ns):
-        f_ax[s0 + i] += q_z[i]
-        f_lat[s0 + i, 0] += q_x[i]
-        f_lat[s0 + i, 1] += q_y[i]
-    ea = cd_step_any(h, f_ax, w, w_prev, v, C_ax, energies, out_ax, tmp_ax)
-    el = cd_step_any(h, f_lat, u, u_prev, vu, C_lat, energies, out_lat, tmp_lat)
-    dW_F = dW_Q = dW_s = 0.0
-    if energies:
-        dw = out_ax[3]
-        du = out_lat[3]
-        dW_F = F_head * dw[0]
-        dW_Q = Q_x * du[0, 0] + Q_y * du[0, 1]
-        dW_z = 0.0
+def _band_row3(B, x, k, i, j, n):
+    """Row ``k = 3 i + j`` of a band product in the pile's interleaved layout, near an end
+    (the terms of rows outside the matrix skipped, the rest summed in band order)."""
+    s = 0.0
+    for d in range(5):
+        r = i + d - 2
+        if 0 <= r < n:
+            s += B[d, k] * x[3 * r + j]
+    return s
+
+
+@_jit
+def _band_matvec3(B, x, out):
+    """``out = A x`` for the interleaved layout of :func:`pile_step` (``B`` (5, 3 n): the band
+    of each DOF's own matrix, axial or lateral; neighbours are 3 entries apart)."""
+    N = x.shape[0]
+    n = N // 3
+    b0, b1, b2, b3, b4 = B[0], B[1], B[2], B[3], B[4]
+    for k in range(min(6, N)):
+        out[k] = _band_row3(B, x, k, k // 3, k % 3, n)
+    for k in range(6, N - 6):
+        out[k] = b0[k] * x[k - 6] + b1[k] * x[k - 3] + b2[k] * x[k] + b3[k] * x[k + 3] + b4[k] * x[k + 6]
+    for k in range(max(6, N - 6), N):
+        out[k] = _band_row3(B, x, k, k // 3, k % 3, n)
+
+
+@_jit
+def pile_step(advance, energies, h, F_head, Q_x, Q_y, q, s0, C, S, work, EA_e, dz, i_head, gauges, out):
+    """A whole pile step, and the pile's outputs, in one call on packed buffers.
+
+    Layout: the axial and both lateral motions interleaved, DOF ``k = 3 i + j`` of node
+    ``i`` (``j`` = 0 axial, 1 x, 2 y); each DOF's rows of the band constants ``C`` (16, 3 n)
+    (:func:`pack`: K band, Cholesky factor of ``M + h/2 C``, dashpots, M band; row 15 the
+    gravity loads) are those of
+    its own matrices, so the three motions are three independent central-difference steps
+    (:func:`cd_step`'s arithmetic, in the same order: the same bits) sharing every loop.
+    ``S`` (4, 3 n): w_{n+1}, w_n, v_{n+1/2}, v_{n-1/2}, advanced in place; ``work`` (4, 3 n)
+    scratch (loads, ``K w_n``, acceleration, products); ``q`` (3, ns): sleeve forces x, y and z
+    (axial, down positive) on nodes ``s0 ..``; ``F_head`` axial and ``Q`` lateral on node 0.
+
+    With ``advance`` false only the outputs are refreshed from the state.  ``out`` (flat):
+    the :data:`PILE_SCALARS` (head motion, head normal force, then the energies and
+    works, which with ``energies`` are updated in place: the kinetic ``1/2 v M v`` and
+    strain ``1/2 w_n K w_{n+1}`` energies at t_n + h/2, the works of the loads, the dashpots
+    and of ``F_head``, ``Q`` and ``q``; untouched otherwise), then ``N_gauge`` at the
+    ``gauges`` elements, the sleeve displacements x, y and velocities x, y, the axial ones
+    (each ns), and the axial strain energy per metre of every element.  Velocities at t_n
+    are the state-only estimate ``(3 v_{n-1/2} - v_{n-3/2}) / 2``; forces ``-EA dw/dz``.
+    """
+    N = S.shape[1]
+    n = N // 3
+    ns = q.shape[1]
+    w, wp, v, vp = S[0], S[1], S[2], S[3]
+    if advance:
+        f, Kw, a = work[0], work[1], work[2]
+        g, c = C[15], C[9]
+        for k in range(N):
+            f[k] = g[k]
+        f[0] += F_head
+        f[1] += Q_x
+        f[2] += Q_y
         for i in range(ns):
-            dW_s += q_x[i] * du[s0 + i, 0] + q_y[i] * du[s0 + i, 1]
-            dW_z += q_z[i] * dw[s0 + i]
-        dW_s += dW_z
-    return ea[0], ea[1], ea[2], ea[3], el[0], el[1], el[2], el[3], dW_F, dW_Q, dW_s
-
-
-@_jit
-def pile_outputs(w, v, vp, u, vu, vup, s0, EA_e, dz, i_head, gauges, u_s, du_s, N_g, e_ax, w_s, dw_s):
-    """The pile's derived outputs in one call: lateral sleeve displacements ``u_s`` and
-    velocities ``du_s`` (ns, 2) of nodes ``s0 ..``, gauge forces ``N_g``, axial strain energy
-    per metre ``e_ax``, axial sleeve displacements ``w_s`` and velocities ``dw_s`` (ns,);
-    returns (head velocity, head normal force).  Velocities are the state-only estimate
-    ``(3 v_{n-1/2} - v_{n-3/2}) / 2``; forces ``-EA (w_{e+1} - w_e) / dz``.  The axial sleeve
-    loop comes last on purpose: placed first it changed the compiled code enough to move the
-    last bits of a Britannia run, which must stay bit-identical without friction."""
-    ns = u_s.shape[0]
+            k = 3 * (s0 + i)
+            f[k] += q[2, i]
+            f[k + 1] += q[0, i]
+            f[k + 2] += q[1, i]
+        _band_matvec3(C[0:5], w, Kw)
+        for k in range(N):
+            a[k] = f[k] - Kw[k] - c[k] * v[k]
+        # (M + h/2 C) a = r by the band Cholesky factor: L y = r, then L^T a = y
+        l1, l2, dinv = C[6], C[7], C[8]
+        for k in range(N):
+            s = a[k]
+            if k >= 3:
+                s -= l1[k - 3] * a[k - 3]
+            if k >= 6:
+                s -= l2[k - 6] * a[k - 6]
+            a[k] = s * dinv[k]
+        for k in range(N - 1, -1, -1):
+            s = a[k]
+            if k + 3 < N:
+                s -= l1[k] * a[k + 3]
+            if k + 6 < N:
+                s -= l2[k] * a[k + 6]
+            a[k] = s * dinv[k]
+        e0 = PILE_ENERGY0
+        if energies:
+            we0 = we1 = wd0 = wd1 = 0.0
+            for i in range(n):
+                for j in range(3):
+                    k = 3 * i + j
+                    vn = v[k] + h * a[k]
+                    wn = w[k] + h * vn
+                    d = 0.5 * (wn - wp[k])
+                    a[k] = d  # the centred increment, for the loads' works below
+                    vb = 0.5 * (vn + v[k])
+                    if j == 0:
+                        we0 += f[k] * d
+                        wd0 += c[k] * vb * vb
+                    else:
+                        we1 += f[k] * d
+                        wd1 += c[k] * vb * vb
+                    wp[k] = w[k]
+                    w[k] = wn
+                    vp[k] = v[k]
+                    v[k] = vn
+            # strain energy 1/2 w_n K w_{n+1} and kinetic 1/2 v M v, each summed in node order
+            tmp = work[3]
+            _band_matvec3(C[0:5], w, tmp)
+            es0 = es1 = 0.0
+            for i in range(n):
+                k = 3 * i
+                es0 += wp[k] * tmp[k]
+                es1 += wp[k + 1] * tmp[k + 1]
+                es1 += wp[k + 2] * tmp[k + 2]
+            _band_matvec3(C[10:15], v, tmp)
+            ek0 = ek1 = 0.0
+            for i in range(n):
+                k = 3 * i
+                ek0 += v[k] * tmp[k]
+                ek1 += v[k + 1] * tmp[k + 1]
+                ek1 += v[k + 2] * tmp[k + 2]
+            out[e0] = 0.5 * ek0
+            out[e0 + 1] = 0.5 * es0
+            out[e0 + 2] += h * wd0
+            out[e0 + 3] += we0
+            out[e0 + 4] += F_head * a[0]
+            out[e0 + 5] = 0.5 * ek1
+            out[e0 + 6] = 0.5 * es1
+            out[e0 + 7] += h * wd1
+            out[e0 + 8] += we1
+            out[e0 + 9] += Q_x * a[1] + Q_y * a[2]
+            dws = dwz = 0.0
+            for i in range(ns):
+                k = 3 * (s0 + i)
+                dws += q[0, i] * a[k + 1] + q[1, i] * a[k + 2]
+                dwz += q[2, i] * a[k]
+            out[e0 + 10] += dws + dwz
+        else:
+            for k in range(N):
+                vn = v[k] + h * a[k]
+                wp[k] = w[k]
+                w[k] = w[k] + h * vn
+                vp[k] = v[k]
+                v[k] = vn
+    # outputs at the new time
+    out[0] = w[0]
+    out[1] = 1.5 * v[0] - 0.5 * vp[0]
+    out[2] = w[1]
+    out[3] = w[2]
+    out[4] = -EA_e[i_head] * (w[3 * i_head + 3] - w[3 * i_head]) / dz
+    o = PILE_NSCALARS
+    for m in range(gauges.shape[0]):
+        e = gauges[m]
+        out[o + m] = -EA_e[e] * (w[3 * e + 3] - w[3 * e]) / dz
+    o += gauges.shape[0]
     for i in range(ns):
-        for j in range(2):
-            u_s[i, j] = u[s0 + i, j]
-            du_s[i, j] = 1.5 * vu[s0 + i, j] - 0.5 * vup[s0 + i, j]
-    for k in range(gauges.shape[0]):
-        e = gauges[k]
-        N_g[k] = -EA_e[e] * (w[e + 1] - w[e]) / dz
-    for e in range(e_ax.shape[0]):
-        eps = (w[e + 1] - w[e]) / dz
-        e_ax[e] = 0.5 * EA_e[e] * eps * eps
-    for i in range(w_s.shape[0]):
-        w_s[i] = w[s0 + i]
-        dw_s[i] = 1.5 * v[s0 + i] - 0.5 * vp[s0 + i]
-    return 1.5 * v[0] - 0.5 * vp[0], -EA_e[i_head] * (w[i_head + 1] - w[i_head]) / dz
+        k = 3 * (s0 + i)
+        out[o + i] = w[k + 1]
+        out[o + ns + i] = w[k + 2]
+        out[o + 2 * ns + i] = 1.5 * v[k + 1] - 0.5 * vp[k + 1]
+        out[o + 3 * ns + i] = 1.5 * v[k + 2] - 0.5 * vp[k + 2]
+        out[o + 4 * ns + i] = w[k]
+        out[o + 5 * ns + i] = 1.5 * v[k] - 0.5 * vp[k]
+    o += 6 * ns
+    for e in range(n - 1):
+        eps = (w[3 * e + 3] - w[3 * e]) / dz
+        out[o + e] = 0.5 * EA_e[e] * eps * eps
 
 
 @_jit

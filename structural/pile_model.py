@@ -177,10 +177,12 @@ class PileModel:
     """State and stepping of the follower + pile + soil.
 
     Axial state: ``w`` (N+1,); lateral state: ``u`` (N+1, 2) for the x and y planes (same
-    matrices).  :meth:`step` advances by ``h`` with loads at ``t_n``.  ``energies=False``
-    skips the energy and work bookkeeping (the motion is the same; the energy attributes
-    then stay at their start values).  ``kernel``: step with the compiled band kernel
-    (:mod:`structural.kernels`; default: when numba is installed) or on the numpy path;
+    matrices).  :meth:`step` advances by ``h`` with loads at ``t_n`` and refreshes every
+    output in :attr:`out` (views by port name in :attr:`out_views`).  ``energies=False``
+    (or :meth:`set_energies` before the first step) skips the energy and work bookkeeping:
+    the motion is the same, the energies and works read NaN.  ``kernel``: step with the
+    compiled kernel (:func:`structural.kernels.pile_step`, one call per step on a packed
+    state; default: when numba is installed) or on the numpy path of the two integrators;
     the two agree to round-off.
     """
 
@@ -285,20 +287,38 @@ class PileModel:
 
         self.axial_supported = bool(np.any(k_ax_diag > 0))
         self.lateral_supported = bool(k_l > 0 and np.count_nonzero(self.in_soil) >= 2)
-        self.energies = energies
         self.axial = CentralDifference(self.M_ax, self.K_ax, self.c_ax, energies=energies, kernel=kernel)
         self.lateral = CentralDifference(self.M_lat, self.K_lat, self.c_lat, shape=(n, 2), energies=energies,
                                          kernel=kernel)
         self._max_step: float | None = None
-        # one compiled call per step when both integrators run the band kernel
+        # one compiled call per step (and no allocation) when both integrators take the band
+        # kernel: the state then lives in one packed buffer (kernels.pile_step), the
+        # integrators keep the matrices, factorisations and the numpy path
         self.kernel = self.axial.kernel and self.lateral.kernel
-        if self.kernel:
-            self._f_ax = np.empty(n)
-            self._f_lat = np.empty((n, 2))
-            self._tmp_ax = np.empty(n)
-            self._tmp_lat = np.empty((n, 2))
-            self._g_lat = np.ascontiguousarray(self.f_grav_lat)
-        self._q_zero = np.zeros(len(idx))
+        ns = len(idx)
+        self._S = np.zeros((kernels.PILE_STATE_ROWS, 3 * n))
+        self._work = np.zeros((4, 3 * n))
+        self._C: np.ndarray | None = None
+        self._C_key: tuple[Any, ...] = (None, None, None)
+        #: sleeve forces x, y, z (3, ns): step() copies its arguments here unless they are
+        #: these rows themselves (a caller may bind its inputs to them and save the copy)
+        self.inputs = np.zeros((3, ns))
+        self.input_rows = (self.inputs[0], self.inputs[1], self.inputs[2])
+        self.gauges = self.gauge_elements()
+        self._i_head = min(self.i_pile_head, n - 2)
+        #: every output, refreshed after each step and reset (layout: kernels.pile_step)
+        self.out = np.zeros(kernels.PILE_NSCALARS + len(self.gauges) + 6 * ns + n - 1)
+        e0 = kernels.PILE_ENERGY0
+        self._energy_slice = slice(e0, kernels.PILE_NSCALARS)
+        o = kernels.PILE_NSCALARS
+        self.out_views = {"N_gauge": self.out[o:o + len(self.gauges)]}
+        o += len(self.gauges)
+        for name in ("u_sleeve_x", "u_sleeve_y", "du_sleeve_x", "du_sleeve_y", "w_sleeve_z", "v_sleeve_z"):
+            self.out_views[name] = self.out[o:o + ns]
+            o += ns
+        self.out_views["e_strain_axial"] = self.out[o:o + n - 1]
+        self.energies = energies
+        self.steps = 0
         self.reset()
 
     # ------------------------------------------------------------------ matrices
@@ -317,26 +337,64 @@ class PileModel:
         return self._max_step
 
     # ------------------------------------------------------------------ state
+    def set_energies(self, on: bool) -> None:
+        """Switch the energy and work bookkeeping on or off (before the first step only: a
+        work skipped for a while cannot be caught up).  Off, every energy and work reads NaN;
+        the motion is the same either way."""
+        on = bool(on)
+        if on == self.energies:
+            return
+        if self.steps:
+            raise ValueError(f"PileModel.set_energies({on}): only before the first step ({self.steps} taken)")
+        self.energies = self.axial.energies = self.lateral.energies = on
+        self._start_energies()
+
+    def _start_energies(self) -> None:
+        e = self.out[self._energy_slice]
+        if not self.energies:
+            e[:] = np.nan
+            return
+        ax, lat = self.axial, self.lateral
+        e[:] = 0.0
+        e[1], e[6] = ax.E_strain, lat.E_strain  # at rest: no kinetic energy, no work yet
+
     def reset(self, w0: np.ndarray | None = None, u0: np.ndarray | None = None) -> None:
         """Place the pile at ``w0``, ``u0`` (default undeformed), at rest; zero the works."""
-        self.axial.reset(w0)
-        self.lateral.reset(u0)
-        self.W_F_head = 0.0
-        self.W_Q_head = 0.0
-        self.W_sleeve = 0.0
+        ax, lat = self.axial, self.lateral
+        ax.reset(w0)
+        lat.reset(u0)
+        ax.energies = lat.energies = self.energies
+        self.steps = 0
+        S = self._S.reshape(len(self._S), self.n_nodes, 3)
+        S[:, :, 0] = ax.w
+        S[:, :, 1:] = lat.w
+        S[2:] = 0.0
+        self._start_energies()
+        self.refresh_outputs()
 
-    # the state lives in the two integrators; these names are the model's vocabulary
-    w = property(lambda self: self.axial.w, doc="axial displacements w_n (N+1,)")
-    u = property(lambda self: self.lateral.w, doc="lateral displacements u_n (N+1, 2)")
-    t_steps = property(lambda self: self.axial.steps)
-    E_kin_ax = property(lambda self: self.axial.E_kin)
-    E_strain_ax = property(lambda self: self.axial.E_strain)
-    W_ext_ax = property(lambda self: self.axial.W_ext)
-    W_damp_ax = property(lambda self: self.axial.W_damp)
-    E_kin_lat = property(lambda self: self.lateral.E_kin)
-    E_strain_lat = property(lambda self: self.lateral.E_strain)
-    W_ext_lat = property(lambda self: self.lateral.W_ext)
-    W_damp_lat = property(lambda self: self.lateral.W_damp)
+    def _state_view(self, row: int, lateral: bool) -> np.ndarray:
+        """A copy of one row of the packed state, axial (N+1,) or lateral (N+1, 2)."""
+        r = self._S[row].reshape(self.n_nodes, 3)
+        return (r[:, 1:] if lateral else r[:, 0]).copy()
+
+    # the state lives in the packed buffer (kernel) or in the two integrators (numpy path);
+    # these names are the model's vocabulary (arrays: copies of the current state)
+    w = property(lambda self: self._state_view(0, False) if self.kernel else self.axial.w,
+                 doc="axial displacements w_n (N+1,)")
+    u = property(lambda self: self._state_view(0, True) if self.kernel else self.lateral.w,
+                 doc="lateral displacements u_n (N+1, 2)")
+    t_steps = property(lambda self: self.steps)
+    E_kin_ax = property(lambda self: float(self.out[5]))
+    E_strain_ax = property(lambda self: float(self.out[6]))
+    W_damp_ax = property(lambda self: float(self.out[7]))
+    W_ext_ax = property(lambda self: float(self.out[8]))
+    W_F_head = property(lambda self: float(self.out[9]))
+    E_kin_lat = property(lambda self: float(self.out[10]))
+    E_strain_lat = property(lambda self: float(self.out[11]))
+    W_damp_lat = property(lambda self: float(self.out[12]))
+    W_ext_lat = property(lambda self: float(self.out[13]))
+    W_Q_head = property(lambda self: float(self.out[14]))
+    W_sleeve = property(lambda self: float(self.out[15]))
 
     def loads(self, F_head: float, Q_x: float, Q_y: float, q_x: np.ndarray, q_y: np.ndarray,
               q_z: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -368,50 +426,128 @@ class PileModel:
             u0 = np.column_stack([lu.solve(fl[:, 0]), lu.solve(fl[:, 1])])
         self.reset(w0, u0)
 
+    def _constants(self, h: float) -> np.ndarray:
+        """The band constants of both integrators for step ``h``, interleaved as
+        :func:`structural.kernels.pile_step` reads them, with the gravity loads as row 15
+        (rebuilt only when an integrator's cache hands out a new factorisation)."""
+        if h == self._C_key[0]:
+            return self._C
+        c_ax, c_lat = self.axial.kernel_constants(h), self.lateral.kernel_constants(h)
+        if c_ax is not self._C_key[1] or c_lat is not self._C_key[2]:
+            n = self.n_nodes
+            C = np.empty((16, n, 3))
+            C[:15, :, 0] = c_ax
+            C[:15, :, 1] = c_lat
+            C[:15, :, 2] = c_lat
+            C[15, :, 0] = self.f_grav_ax
+            C[15, :, 1:] = self.f_grav_lat
+            self._C = C.reshape(16, 3 * n)
+        self._C_key = (h, c_ax, c_lat)
+        return self._C
+
     def step(self, h: float, F_head: float, Q_x: float, Q_y: float, q_x: np.ndarray, q_y: np.ndarray,
              q_z: np.ndarray | None = None) -> None:
         """Advance from t_n to t_n + h with the inputs held at their t_n values (``q_z``: axial
-        sleeve forces, default none).  ``W_sleeve`` accumulates the work of ``q_x, q_y, q_z``."""
+        sleeve forces, default none) and refresh :attr:`out`.  ``W_sleeve`` accumulates the
+        work of ``q_x, q_y, q_z``."""
         if self.kernel:
-            ax, lat = self.axial, self.lateral
-            out_ax = np.empty((4, self.n_nodes))
-            out_lat = np.empty((4, self.n_nodes, 2))
-            qz = self._q_zero if q_z is None else np.ascontiguousarray(q_z, dtype=float)
-            e = kernels.pile_step(h, F_head, Q_x, Q_y, q_x, q_y, qz, self.sleeve_nodes.start, self.energies,
-                                  ax.kernel_constants(h), lat.kernel_constants(h), self._f_ax, self._f_lat,
-                                  self.f_grav_ax, self._g_lat, ax.w, ax.w_prev, ax.v_half, lat.w, lat.w_prev,
-                                  lat.v_half, out_ax, out_lat, self._tmp_ax, self._tmp_lat)
-            ax.advance(h, out_ax, e[0:4])
-            lat.advance(h, out_lat, e[4:8])
-            if self.energies:
-                self.W_F_head += e[8]
-                self.W_Q_head += e[9]
-                self.W_sleeve += e[10]
+            rows = self.input_rows
+            if q_x is not rows[0]:
+                rows[0][:] = q_x
+            if q_y is not rows[1]:
+                rows[1][:] = q_y
+            if q_z is None:
+                rows[2].fill(0.0)
+            elif q_z is not rows[2]:
+                rows[2][:] = q_z
+            kernels.pile_step(True, self.energies, h, F_head, Q_x, Q_y, self.inputs, self.sleeve_nodes.start,
+                              self._constants(h), self._S, self._work, self.EA_e, self.dz, self._i_head, self.gauges,
+                              self.out)
+            self.steps += 1
             return
         f, fl = self.loads(F_head, Q_x, Q_y, q_x, q_y, q_z)
         self.axial.step(h, f)
         self.lateral.step(h, fl)
+        self.steps += 1
         if self.energies:
             dw, du = self.axial.dw, self.lateral.dw
             sn = self.sleeve_nodes
-            self.W_F_head += F_head * dw[0]
-            self.W_Q_head += Q_x * du[0, 0] + Q_y * du[0, 1]
-            self.W_sleeve += float(q_x @ du[sn, 0] + q_y @ du[sn, 1])
+            o = self.out
+            o[9] += F_head * dw[0]
+            o[14] += Q_x * du[0, 0] + Q_y * du[0, 1]
+            o[15] += float(q_x @ du[sn, 0] + q_y @ du[sn, 1])
             if q_z is not None:
-                self.W_sleeve += float(q_z @ dw[sn])
+                o[15] += float(q_z @ dw[sn])
+        self.refresh_outputs()
+
+    def refresh_outputs(self) -> None:
+        """Recompute :attr:`out` from the state (the energies and works are kept): what
+        :meth:`step` leaves there, after a :meth:`reset` or :meth:`set_state`."""
+        if self.kernel:
+            # outputs only: no constants read (the state stands in for them, of the same type)
+            kernels.pile_step(False, self.energies, 0.0, 0.0, 0.0, 0.0, self.inputs, self.sleeve_nodes.start,
+                              self._S, self._S, self._work, self.EA_e, self.dz, self._i_head, self.gauges, self.out)
+            return
+        o, v = self.out, self.out_views
+        ax, lat = self.axial, self.lateral
+        w, u = ax.w, lat.w
+        o[0], o[1], o[2], o[3], o[4] = w[0], self.head_velocity(), u[0, 0], u[0, 1], self.head_normal_force()
+        if self.energies:
+            o[5:9] = ax.E_kin, ax.E_strain, ax.W_damp, ax.W_ext
+            o[10:14] = lat.E_kin, lat.E_strain, lat.W_damp, lat.W_ext
+        v["N_gauge"][:] = self.normal_force(self.gauges)
+        us, dus = self.sleeve_displacement(), self.sleeve_velocity()
+        v["u_sleeve_x"][:], v["u_sleeve_y"][:] = us[:, 0], us[:, 1]
+        v["du_sleeve_x"][:], v["du_sleeve_y"][:] = dus[:, 0], dus[:, 1]
+        v["w_sleeve_z"][:] = self.sleeve_axial_displacement()
+        v["v_sleeve_z"][:] = self.sleeve_axial_velocity()
+        v["e_strain_axial"][:] = self.strain_energy_density()
+
+    def outputs(self, gauges: np.ndarray, u_s: np.ndarray, du_s: np.ndarray, N_g: np.ndarray,
+                e_ax: np.ndarray, w_s: np.ndarray | None = None, dw_s: np.ndarray | None = None) -> tuple[float, float]:
+        """The derived outputs of :attr:`out` copied into the given arrays (lateral sleeve
+        displacement and velocity (ns, 2), the forces at the ``gauges`` elements, the strain
+        energy per metre and, if given, the axial sleeve displacement and velocity (ns,));
+        returns the head velocity and normal force."""
+        v = self.out_views
+        u_s[:, 0], u_s[:, 1] = v["u_sleeve_x"], v["u_sleeve_y"]
+        du_s[:, 0], du_s[:, 1] = v["du_sleeve_x"], v["du_sleeve_y"]
+        N_g[...] = self.normal_force(gauges)
+        e_ax[...] = v["e_strain_axial"]
+        if w_s is not None:
+            w_s[...] = v["w_sleeve_z"]
+        if dw_s is not None:
+            dw_s[...] = v["v_sleeve_z"]
+        return float(self.out[1]), float(self.out[4])
+
+    def field_views(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Views of the current displacements ``w``, ``u_x``, ``u_y`` (N+1,) each: of the
+        packed state, updated in place by every step (kernel), or of the integrators' state
+        arrays, which each step rebinds (numpy path: ask again after every step)."""
+        if self.kernel:
+            r = self._S[0].reshape(self.n_nodes, 3)
+            return r[:, 0], r[:, 1], r[:, 2]
+        u = self.lateral.w
+        return self.axial.w, u[:, 0], u[:, 1]
 
     # ------------------------------------------------------------------ derived outputs
-    # The component publishes exactly these, so an assembled hammer + pile component that
-    # calls them gets bit-identical coupling values.
+    # :meth:`refresh_outputs` (numpy path) publishes exactly these; the kernel computes the
+    # same values in the same arithmetic.
     def velocity(self) -> np.ndarray:
         """Axial velocity estimate at the current time, ``(3 v_{n-1/2} - v_{n-3/2})/2``."""
+        if self.kernel:
+            return 1.5 * self._state_view(2, False) - 0.5 * self._state_view(3, False)
         return self.axial.velocity()
 
     def lateral_velocity(self) -> np.ndarray:
+        if self.kernel:
+            return 1.5 * self._state_view(2, True) - 0.5 * self._state_view(3, True)
         return self.lateral.velocity()
 
     def head_velocity(self) -> float:
         """Axial velocity of the follower top (node 0) at the current time."""
+        if self.kernel:
+            return float(self.out[1])
         return float(self.axial.velocity_of(0))
 
     def sleeve_axial_displacement(self) -> np.ndarray:
@@ -420,6 +556,8 @@ class PileModel:
 
     def sleeve_axial_velocity(self) -> np.ndarray:
         """Axial velocity estimate (n_sleeve,) of the sleeve nodes, ``(3 v_{n-1/2} - v_{n-3/2})/2``."""
+        if self.kernel:
+            return self.velocity()[self.sleeve_nodes]
         return self.axial.velocity_of(self.sleeve_nodes)
 
     def sleeve_displacement(self) -> np.ndarray:
@@ -428,6 +566,8 @@ class PileModel:
 
     def sleeve_velocity(self) -> np.ndarray:
         """Lateral velocity estimate (n_sleeve, 2) of the sleeve nodes."""
+        if self.kernel:
+            return self.lateral_velocity()[self.sleeve_nodes]
         return self.lateral.velocity_of(self.sleeve_nodes)
 
     def normal_force(self, element: np.ndarray | int) -> np.ndarray:
@@ -443,7 +583,7 @@ class PileModel:
 
     def head_normal_force(self) -> float:
         """Normal force in the first pile element below the follower joint (compression positive)."""
-        e = min(self.i_pile_head, self.n_nodes - 2)
+        e = self._i_head
         w = self.w
         return float(-self.EA_e[e] * (w[e + 1] - w[e]) / self.dz)
 
@@ -452,37 +592,24 @@ class PileModel:
         e = self.i_pile_head + np.floor(d / self.dz + 1e-9).astype(int)
         return np.minimum(e, self.n_nodes - 2)
 
-    def outputs(self, gauges: np.ndarray, u_s: np.ndarray, du_s: np.ndarray, N_g: np.ndarray,
-                e_ax: np.ndarray, w_s: np.ndarray | None = None, dw_s: np.ndarray | None = None) -> tuple[float, float]:
-        """Fill the derived outputs in place (lateral sleeve displacement and velocity (ns, 2),
-        the forces at the ``gauges`` elements, the strain energy per metre and, if given, the
-        axial sleeve displacement and velocity (ns,)) and return the head velocity and normal
-        force: the values of :meth:`sleeve_displacement`, :meth:`sleeve_velocity`,
-        :meth:`normal_force`, :meth:`strain_energy_density`, :meth:`sleeve_axial_displacement`,
-        :meth:`sleeve_axial_velocity`, :meth:`head_velocity` and :meth:`head_normal_force` in
-        one (compiled) call."""
-        a, lat = self.axial, self.lateral
-        if kernels.NUMBA:
-            ns = len(self.sleeve_index)
-            return kernels.pile_outputs(a.w, a.v_half, a.v_half_prev, lat.w, lat.v_half, lat.v_half_prev,
-                                        self.sleeve_nodes.start, self.EA_e, self.dz,
-                                        min(self.i_pile_head, self.n_nodes - 2), gauges, u_s, du_s, N_g, e_ax,
-                                        np.empty(ns) if w_s is None else w_s, np.empty(ns) if dw_s is None else dw_s)
-        u_s[...] = self.sleeve_displacement()
-        du_s[...] = self.sleeve_velocity()
-        if w_s is not None:
-            w_s[...] = self.sleeve_axial_displacement()
-        if dw_s is not None:
-            dw_s[...] = self.sleeve_axial_velocity()
-        N_g[...] = self.normal_force(gauges)
-        e_ax[...] = self.strain_energy_density()
-        return self.head_velocity(), self.head_normal_force()
-
     def state(self) -> dict[str, Any]:
-        return {"axial": self.axial.get_state(), "lateral": self.lateral.get_state(),
-                "works": (self.W_F_head, self.W_Q_head, self.W_sleeve)}
+        """A copy of the state (motion, energies and works, steps taken)."""
+        works = self.out[self._energy_slice].copy()
+        if self.kernel:
+            return {"packed": self._S.copy(), "energies": works, "steps": self.steps}
+        return {"axial": self.axial.get_state(), "lateral": self.lateral.get_state(), "energies": works,
+                "steps": self.steps}
 
     def set_state(self, state: dict[str, Any]) -> None:
-        self.axial.set_state(state["axial"])
-        self.lateral.set_state(state["lateral"])
-        self.W_F_head, self.W_Q_head, self.W_sleeve = state["works"]
+        """Restore a :meth:`state` (of a model on the same path, kernel or numpy)."""
+        if ("packed" in state) != self.kernel:
+            raise ValueError("PileModel.set_state: a state of the " + ("numpy" if self.kernel else "kernel")
+                             + " path cannot be restored on the " + ("kernel" if self.kernel else "numpy") + " path")
+        if self.kernel:
+            self._S[...] = state["packed"]
+        else:
+            self.axial.set_state(state["axial"])
+            self.lateral.set_state(state["lateral"])
+        self.out[self._energy_slice] = state["energies"]
+        self.steps = state["steps"]
+        self.refresh_outputs()
