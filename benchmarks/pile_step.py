@@ -4,14 +4,17 @@ compiled kernel of the same scheme timed in the same run.
 Figures in microseconds per step (best of ``--repeat``), printed with their ratios:
 
 * ``kernel floor``: :func:`structural.kernels.pile_step` called from a compiled loop, many
-  steps per call (no Python at all: the floor of the compiled scheme; needs numba);
+  steps per call on the model's packed buffers (no Python at all: the floor of the
+  compiled scheme, energies included; needs numba);
 * ``kernel, one call per step``: the same kernel called from Python once per step;
 * ``model``: :meth:`structural.pile_model.PileModel.step` with and without the energy and
   work bookkeeping (target: within 2x of the floor);
 * ``numpy model``: the same model on the pure-numpy path (no kernel; the reference the
   tests compare the kernel with);
 * ``component``: ``Pile.do_step`` (model step plus publishing every output port; target:
-  at most 20 % above the model step);
+  at most 20 % above the model step), and with ``select_outputs`` of a coupled run that
+  records no energy (head and sleeve motion: the bookkeeping skipped), against the model
+  step without energies;
 * ``run_isolated``: a whole run with scripted ``F_head`` and ``Q_head_x`` and the head
   outputs recorded every step (master, script source and recording included).
 
@@ -43,17 +46,17 @@ def per_step(fn, n: int, repeat: int) -> float:
     return best
 
 
+def kernel_args(m, h: float) -> tuple:
+    """The arguments of one kernel step, on copies of the model's packed buffers."""
+    return (True, m.energies, h, 1e5, 1e3, 0.0, m.inputs.copy(), m.sleeve_nodes.start, m._constants(h), m._S.copy(),
+            m._work.copy(), m.EA_e, m.dz, m._i_head, m.gauges, m.out.copy())
+
+
 def kernel_times(m, h: float, n: int, repeat: int) -> tuple[float, float]:
     """(floor, one call per step) of the pile kernel on the model's own constants and state."""
     from structural import kernels
 
-    ax, lat = m.axial, m.lateral
-    q = np.zeros(len(m.sleeve_index))
-    nn = m.n_nodes
-    args = (h, 1e5, 1e3, 0.0, q, q, q, m.sleeve_nodes.start, m.energies, ax.kernel_constants(h), lat.kernel_constants(h),
-            np.empty(nn), np.empty((nn, 2)), m.f_grav_ax, np.ascontiguousarray(m.f_grav_lat),
-            ax.w.copy(), ax.w_prev.copy(), ax.v_half.copy(), lat.w.copy(), lat.w_prev.copy(), lat.v_half.copy(),
-            np.empty((4, nn)), np.empty((4, nn, 2)), np.empty(nn), np.empty((nn, 2)))
+    args = kernel_args(m, h)
     one = per_step(lambda: kernels.pile_step(*args), n, repeat)
     if not kernels.NUMBA:
         return math.nan, one
@@ -61,20 +64,10 @@ def kernel_times(m, h: float, n: int, repeat: int) -> tuple[float, float]:
 
     @numba.njit
     def loop(steps, args):
-        # the state advances in place here: the same arithmetic, no allocation, no Python
-        (h, F, Qx, Qy, qx, qy, qz, s0, en, Cax, Clat, fax, flat, gax, glat, w, wp, v, u, up, vu, oax, olat, tax, tlat) = args
-        s = 0.0
+        # the state advances in place: the same arithmetic as one call per step, no Python
         for _ in range(steps):
-            e = kernels.pile_step(h, F, Qx, Qy, qx, qy, qz, s0, en, Cax, Clat, fax, flat, gax, glat, w, wp, v, u, up, vu,
-                                  oax, olat, tax, tlat)
-            wp[:] = w
-            w[:] = oax[0]
-            v[:] = oax[1]
-            up[:] = u
-            u[:] = olat[0]
-            vu[:] = olat[1]
-            s += e[0]
-        return s
+            kernels.pile_step(*args)
+        return args[-1][0]
 
     loop(2, args)
     best = math.inf
@@ -107,12 +100,20 @@ def main() -> None:
     noen = PileModel(m.spec, energies=False)
     for model in (m, noen, numpy_model):
         model.step(h, 0.0, 0.0, 0.0, q, q)  # factorise once
-    p.do_step(0.0, h)
+    # the component as a coupled run reads it: head and sleeve motion, no energy recorded
+    sel = Pile()
+    sel.setup(0.0)
+    sel.select_outputs(frozenset({"w_head", "v_head", "u_sleeve_x", "u_sleeve_y", "du_sleeve_x", "du_sleeve_y"}))
+    sel.initialise()
+    for c in (p, sel):
+        c.F_head, c.Q_head_x = 1e5, 1e3
+        c.do_step(0.0, h)
     variants = {
         "model": lambda: m.step(h, 1e5, 1e3, 0.0, q, q),
         "noen": lambda: noen.step(h, 1e5, 1e3, 0.0, q, q),
         "numpy": lambda: numpy_model.step(h, 1e5, 1e3, 0.0, q, q),
         "comp": lambda: p.do_step(0.0, h),
+        "sel": lambda: sel.do_step(0.0, h),
     }
     t = {k: math.inf for k in variants}
     t_floor = t_one = math.inf
@@ -122,7 +123,7 @@ def main() -> None:
             t_floor, t_one = min(t_floor, f1), min(t_one, o1)
         for k, fn in variants.items():
             t[k] = min(t[k], per_step(fn, n, 1))
-    t_model, t_noen, t_numpy, t_comp = t["model"], t["noen"], t["numpy"], t["comp"]
+    t_model, t_noen, t_numpy, t_comp, t_sel = t["model"], t["noen"], t["numpy"], t["comp"], t["sel"]
 
     T = 2e-3
     with warnings.catch_warnings():
@@ -146,6 +147,8 @@ def main() -> None:
     print(f"numpy model step (no kernel)   {t_numpy:7.2f} us   ratio {t_numpy / base:5.2f}")
     print(f"component step                 {t_comp:7.2f} us   ratio {t_comp / base:5.2f}  (wrapper "
           f"+{(t_comp / t_model - 1) * 100:.0f} % over the model; target <= 20 %)")
+    print(f"component, energies unselected {t_sel:7.2f} us   ratio {t_sel / base:5.2f}  (wrapper "
+          f"+{(t_sel / t_noen - 1) * 100:.0f} % over the model without energies; target <= 20 %)")
     print(f"run_isolated                   {t_master:7.2f} us   ratio {t_master / base:5.2f} (master, script, recording)")
 
 

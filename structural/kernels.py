@@ -209,6 +209,23 @@ def _band_matvec3(B, x, out):
 
 
 @_jit
+def _advance_dof(k, h, a, f, c, w, wp, v, vp):
+    """One DOF of the energy-booking step: ``v, w`` advanced by the acceleration ``a[k]``
+    (rows rotated in place), ``a[k]`` replaced by the centred increment ``(w_{n+1} -
+    w_{n-1}) / 2``; returns the load's and the dashpot's terms ``f d`` and ``c vbar^2``."""
+    vn = v[k] + h * a[k]
+    wn = w[k] + h * vn
+    d = 0.5 * (wn - wp[k])
+    vb = 0.5 * (vn + v[k])
+    a[k] = d
+    wp[k] = w[k]
+    w[k] = wn
+    vp[k] = v[k]
+    v[k] = vn
+    return f[k] * d, c[k] * vb * vb
+
+
+@_jit
 def pile_step(advance, energies, h, F_head, Q_x, Q_y, q, s0, C, S, work, EA_e, dz, i_head, gauges, out):
     """A whole pile step, and the pile's outputs, in one call on packed buffers.
 
@@ -251,43 +268,35 @@ def pile_step(advance, energies, h, F_head, Q_x, Q_y, q, s0, C, S, work, EA_e, d
         _band_matvec3(C[0:5], w, Kw)
         for k in range(N):
             a[k] = f[k] - Kw[k] - c[k] * v[k]
-        # (M + h/2 C) a = r by the band Cholesky factor: L y = r, then L^T a = y
+        # (M + h/2 C) a = r by the band Cholesky factor: L y = r, then L^T a = y (each DOF's
+        # neighbours 3 entries away; the three motions' recurrences interleave)
         l1, l2, dinv = C[6], C[7], C[8]
-        for k in range(N):
-            s = a[k]
-            if k >= 3:
-                s -= l1[k - 3] * a[k - 3]
-            if k >= 6:
-                s -= l2[k - 6] * a[k - 6]
-            a[k] = s * dinv[k]
-        for k in range(N - 1, -1, -1):
-            s = a[k]
-            if k + 3 < N:
-                s -= l1[k] * a[k + 3]
-            if k + 6 < N:
-                s -= l2[k] * a[k + 6]
-            a[k] = s * dinv[k]
+        for k in range(min(3, N)):
+            a[k] = a[k] * dinv[k]
+        for k in range(3, min(6, N)):
+            a[k] = (a[k] - l1[k - 3] * a[k - 3]) * dinv[k]
+        for k in range(6, N):
+            a[k] = (a[k] - l1[k - 3] * a[k - 3] - l2[k - 6] * a[k - 6]) * dinv[k]
+        for k in range(N - 1, N - 4, -1):
+            a[k] = a[k] * dinv[k]
+        for k in range(N - 4, N - 7, -1):
+            a[k] = (a[k] - l1[k] * a[k + 3]) * dinv[k]
+        for k in range(N - 7, -1, -1):
+            a[k] = (a[k] - l1[k] * a[k + 3] - l2[k] * a[k + 6]) * dinv[k]
         e0 = PILE_ENERGY0
         if energies:
             we0 = we1 = wd0 = wd1 = 0.0
             for i in range(n):
-                for j in range(3):
-                    k = 3 * i + j
-                    vn = v[k] + h * a[k]
-                    wn = w[k] + h * vn
-                    d = 0.5 * (wn - wp[k])
-                    a[k] = d  # the centred increment, for the loads' works below
-                    vb = 0.5 * (vn + v[k])
-                    if j == 0:
-                        we0 += f[k] * d
-                        wd0 += c[k] * vb * vb
-                    else:
-                        we1 += f[k] * d
-                        wd1 += c[k] * vb * vb
-                    wp[k] = w[k]
-                    w[k] = wn
-                    vp[k] = v[k]
-                    v[k] = vn
+                k = 3 * i
+                t, u = _advance_dof(k, h, a, f, c, w, wp, v, vp)
+                we0 += t
+                wd0 += u
+                t, u = _advance_dof(k + 1, h, a, f, c, w, wp, v, vp)
+                we1 += t
+                wd1 += u
+                t, u = _advance_dof(k + 2, h, a, f, c, w, wp, v, vp)
+                we1 += t
+                wd1 += u
             # strain energy 1/2 w_n K w_{n+1} and kinetic 1/2 v M v, each summed in node order
             tmp = work[3]
             _band_matvec3(C[0:5], w, tmp)
