@@ -285,7 +285,9 @@ class Pile(Component):
             setattr(self, name, row)
         for name, view in m.out_views.items():
             setattr(self, name, view)
-        self._fields = m.field_views() if m.kernel else None
+        # the packed state is advanced in place: its views are bound once (numpy path: again
+        # after every step)
+        self.w_field, self.u_field_x, self.u_field_y = m.field_views()
         self._scalars = m.out[: len(SCALAR_OUTPUTS)]
 
     def select_outputs(self, names: frozenset[str] | None) -> None:
@@ -320,10 +322,8 @@ class Pile(Component):
         # the model refreshed its output buffer; the array ports are views of it (bound
         # once), the scalar ports take its head in one update of the instance dict
         vars(self).update(zip(SCALAR_OUTPUTS, self._scalars.tolist()))
-        fields = self._fields
-        if fields is None:  # numpy path: the integrators rebind their state arrays each step
-            fields = self.model.field_views()
-        self.w_field, self.u_field_x, self.u_field_y = fields
+        if not self.model.kernel:  # numpy path: the integrators rebind their state arrays each step
+            self.w_field, self.u_field_x, self.u_field_y = self.model.field_views()
 
     def get_state(self) -> Any:
         return self.model.state()
