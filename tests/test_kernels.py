@@ -104,6 +104,43 @@ def test_pile_model_kernel_step_equals_the_numpy_path_with_loads_and_works():
     assert abs(ref.W_sleeve) > 1e-6 * scale and abs(ref.W_Q_head) > 1e-6 * scale
 
 
+def test_pile_kernel_is_the_axial_and_lateral_band_steps_bit_for_bit():
+    # the interleaved kernel shares loops between the three motions but must keep each
+    # one's arithmetic and order: the same bits as a cd_step per integrator
+    spec = PileSpec(geometry=PileGeometry(pile_length=20.0, follower_length=2.0, penetration=12.0, dz=1.0),
+                    sleeve_top_above_mudline=3.0, sleeve_height=2.0, gauge_depths=(1.0, 5.0, 10.0), inclination_deg=2.0)
+    m = PileModel(spec, kernel=True)
+    n, ns = m.n_nodes, len(m.sleeve_index)
+    q = np.linspace(1.0, 2.0, ns)
+    h = 0.9 * m.max_step()
+    m.static_equilibrium(1e5, 0.0, 0.0, np.zeros(ns), np.zeros(ns))
+    for i in range(30):
+        m.step(h, 1e5 + 1e6 * math.sin(0.1 * i) ** 2, 2e3, -1e3, 1e3 * q, -5e2 * q, 2e3 * q)
+    w, w_prev, v = m.w, m._state_view(1, False), m._state_view(2, False)
+    u, u_prev, vu = m.u, m._state_view(1, True), m._state_view(2, True)
+    e_before = m.out[5:16].copy()
+    args = (h, 3e5, 1e3, 2e3, 4e3 * q, 1e3 * q, -3e3 * q)
+    f_ax, f_lat = m.loads(*args[1:])
+    out_ax, out_lat = np.empty((4, n)), np.empty((4, n, 2))
+    e_ax = kernels.cd_step_any(h, f_ax, w, w_prev, v, m.axial.kernel_constants(h), True, out_ax, np.empty(n))
+    e_lat = kernels.cd_step_any(h, f_lat, u, u_prev, vu, m.lateral.kernel_constants(h), True, out_lat,
+                                np.empty((n, 2)))
+    m.step(*args)
+    for a, b in ((m.w, out_ax[0]), (m._state_view(2, False), out_ax[1]), (m.u, out_lat[0]),
+                 (m._state_view(2, True), out_lat[1]), (m._state_view(1, False), w)):
+        np.testing.assert_array_equal(a, b)
+    e = m.out[5:16]
+    assert (e[0], e[1], e[5], e[6]) == (e_ax[0], e_ax[1], e_lat[0], e_lat[1])
+    assert (e[2], e[3], e[7], e[8]) == (e_before[2] + e_ax[3], e_before[3] + e_ax[2], e_before[7] + e_lat[3],
+                                        e_before[8] + e_lat[2])
+    dw, du = out_ax[3], out_lat[3]
+    sn = m.sleeve_nodes
+    assert e[4] == e_before[4] + 3e5 * dw[0]
+    assert e[9] == e_before[9] + (1e3 * du[0, 0] + 2e3 * du[0, 1])
+    assert e[10] == pytest.approx(e_before[10] + (4e3 * q) @ du[sn, 0] + (1e3 * q) @ du[sn, 1] - (3e3 * q) @ dw[sn],
+                                  rel=1e-14, abs=1e-14 * abs(e[10]))
+
+
 def test_the_kernels_run_compiled_when_numba_is_installed():
     try:
         import numba  # noqa: F401
