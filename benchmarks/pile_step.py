@@ -6,6 +6,7 @@ Figures in microseconds per step (best of ``--repeat``), printed with their rati
 * ``kernel floor``: :func:`structural.kernels.pile_step` called from a compiled loop, many
   steps per call on the model's packed buffers (no Python at all: the floor of the
   compiled scheme, energies included; needs numba);
+* ``kernel floor, no energies``: the same without the energy and work bookkeeping;
 * ``kernel, one call per step``: the same kernel called from Python once per step;
 * ``model``: :meth:`structural.pile_model.PileModel.step` with and without the energy and
   work bookkeeping (target: within 2x of the floor);
@@ -116,11 +117,12 @@ def main() -> None:
         "sel": lambda: sel.do_step(0.0, h),
     }
     t = {k: math.inf for k in variants}
-    t_floor = t_one = math.inf
+    t_floor = t_one = t_floor0 = math.inf
     for _ in range(rep):  # round robin, so that the machine's load hits every variant alike
         if m.kernel:
             f1, o1 = kernel_times(m, h, n, 1)
             t_floor, t_one = min(t_floor, f1), min(t_one, o1)
+            t_floor0 = min(t_floor0, kernel_times(noen, h, n, 1)[0])
         for k, fn in variants.items():
             t[k] = min(t[k], per_step(fn, n, 1))
     t_model, t_noen, t_numpy, t_comp, t_sel = t["model"], t["noen"], t["numpy"], t["comp"], t["sel"]
@@ -140,8 +142,10 @@ def main() -> None:
     print(f"nodes {m.n_nodes}, sleeve nodes {len(m.sleeve_index)}, Courant limit {p.max_step():.4e} s; "
           f"kernels {'compiled (numba)' if kernels.NUMBA else 'NOT compiled (numba missing): numpy path'}")
     print(f"kernel floor (compiled loop)   {t_floor:7.2f} us   ratio 1.00 (baseline)")
+    print(f"kernel floor, no energies      {t_floor0:7.2f} us   ratio {t_floor0 / base:5.2f}")
     print(f"kernel, one call per step      {t_one:7.2f} us   ratio {t_one / base:5.2f}")
-    print(f"model step, no energies        {t_noen:7.2f} us   ratio {t_noen / base:5.2f}")
+    print(f"model step, no energies        {t_noen:7.2f} us   ratio {t_noen / base:5.2f}  ({t_noen / t_floor0:4.2f}x "
+          f"its floor; target <= 2: {'met' if t_noen <= 2 * t_floor0 else 'NOT met'})")
     print(f"model step                     {t_model:7.2f} us   ratio {t_model / base:5.2f}  (target <= 2: "
           f"{'met' if t_model <= 2 * base else 'NOT met'})")
     print(f"numpy model step (no kernel)   {t_numpy:7.2f} us   ratio {t_numpy / base:5.2f}")

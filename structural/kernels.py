@@ -209,6 +209,18 @@ def _band_matvec3(B, x, out):
 
 
 @_jit
+def _dot3(x, y):
+    """``x . y`` of the interleaved layout, split into the axial and the lateral part (each
+    summed in node order, x before y)."""
+    s0 = s1 = 0.0
+    for k in range(0, x.shape[0], 3):
+        s0 += x[k] * y[k]
+        s1 += x[k + 1] * y[k + 1]
+        s1 += x[k + 2] * y[k + 2]
+    return s0, s1
+
+
+@_jit
 def _advance_dof(k, h, a, f, c, w, wp, v, vp):
     """One DOF of the energy-booking step: ``v, w`` advanced by the acceleration ``a[k]``
     (rows rotated in place), ``a[k]`` replaced by the centred increment ``(w_{n+1} -
@@ -300,19 +312,9 @@ def pile_step(advance, energies, h, F_head, Q_x, Q_y, q, s0, C, S, work, EA_e, d
             # strain energy 1/2 w_n K w_{n+1} and kinetic 1/2 v M v, each summed in node order
             tmp = work[3]
             _band_matvec3(C[0:5], w, tmp)
-            es0 = es1 = 0.0
-            for i in range(n):
-                k = 3 * i
-                es0 += wp[k] * tmp[k]
-                es1 += wp[k + 1] * tmp[k + 1]
-                es1 += wp[k + 2] * tmp[k + 2]
+            es0, es1 = _dot3(wp, tmp)
             _band_matvec3(C[10:15], v, tmp)
-            ek0 = ek1 = 0.0
-            for i in range(n):
-                k = 3 * i
-                ek0 += v[k] * tmp[k]
-                ek1 += v[k + 1] * tmp[k + 1]
-                ek1 += v[k + 2] * tmp[k + 2]
+            ek0, ek1 = _dot3(v, tmp)
             out[e0] = 0.5 * ek0
             out[e0 + 1] = 0.5 * es0
             out[e0 + 2] += h * wd0

@@ -32,7 +32,11 @@ Lateral, each horizontal plane: a Rayleigh beam (:mod:`structural.beams`, eq. 3.
 
 Time integration: :class:`structural.integrators.CentralDifference`, one instance for the
 axial rod and one for both lateral planes at once (state ``(N+1, 2)``); the energy outputs
-are its discrete energies and works, so their closure is testable.  Start: static
+are its discrete energies and works, so their closure is testable.  With numba the three
+motions step together in one compiled call on a packed state
+(:func:`structural.kernels.pile_step`: the integrators' arithmetic, the same bits); the
+integrators then keep the matrices and factorisations, and their own state only on the
+numpy path.  Start: static
 equilibrium or undeformed, at rest; velocities at t_n are the state-only second-order
 estimate, so displacement and velocity are outputs that depend on no input.
 """
