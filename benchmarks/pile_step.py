@@ -11,7 +11,7 @@ Figures in microseconds per step (best of ``--repeat``), printed with their rati
 * ``model``: :meth:`structural.pile_model.PileModel.step` with and without the energy and
   work bookkeeping (target: within 2x of the floor);
 * ``numpy model``: the same model on the pure-numpy path (no kernel; the reference the
-  tests compare the kernel with);
+  tests compare the kernel with; its step also refreshes every output, as the kernel does);
 * ``component``: ``Pile.do_step`` (model step plus publishing every output port; target:
   at most 20 % above the model step), and with ``select_outputs`` of a coupled run that
   records no energy (head and sleeve motion: the bookkeeping skipped), against the model
