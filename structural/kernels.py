@@ -38,11 +38,20 @@ except ImportError:  # pragma: no cover
         return f
 
 
+def _entries(A) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+    """Rows, columns and values of the nonzero entries of ``A`` (sparse or dense, square;
+    duplicates summed), and its size: the band helpers never make a sparse matrix dense
+    (a fine pile mesh would need n^2 memory for it)."""
+    C = sp.coo_matrix(A)
+    C.sum_duplicates()
+    nz = C.data != 0
+    return C.row[nz], C.col[nz], C.data[nz], C.shape[0]
+
+
 def half_bandwidth(A) -> int:
     """Largest ``|i - j|`` of a nonzero entry."""
-    C = sp.coo_matrix(A)
-    nz = C.data != 0
-    return int(np.max(np.abs(C.row[nz] - C.col[nz]))) if np.any(nz) else 0
+    r, c, _, _ = _entries(A)
+    return int(np.max(np.abs(r - c))) if r.size else 0
 
 
 #: every band is stored with this half-bandwidth (zero-padded): a fixed five-term row makes
@@ -52,28 +61,25 @@ P = 2
 
 def band(A, p: int = P) -> np.ndarray:
     """``(2p + 1, n)`` band storage of ``A`` (module notes); entries beyond ``p`` must be zero."""
-    D = A.toarray() if sp.issparse(A) else np.asarray(A, float)
-    n = D.shape[0]
-    if half_bandwidth(D) > p:
-        raise ValueError(f"band: half-bandwidth {half_bandwidth(D)} > {p}")
+    r, c, v, n = _entries(A)
+    hb = int(np.max(np.abs(r - c))) if r.size else 0
+    if hb > p:
+        raise ValueError(f"band: half-bandwidth {hb} > {p}")
     out = np.zeros((2 * p + 1, n))
-    for d in range(-p, p + 1):
-        i = np.arange(max(0, -d), min(n, n - d))
-        out[d + p, i] = D[i, i + d]
+    out[c - r + p, r] = v  # D[i, i + d] sits at out[d + p, i]
     return out
 
 
 def cholesky_band(A, q: int = P) -> tuple[np.ndarray, np.ndarray]:
     """Lower Cholesky factor ``(q + 1, n)`` of the SPD band matrix ``A`` (zero-padded to ``q``
     sub-diagonals) and the reciprocals of its diagonal."""
-    D = A.toarray() if sp.issparse(A) else np.asarray(A, float)
-    n = D.shape[0]
-    qa = max(half_bandwidth(D), 1)
+    r, c, v, n = _entries(A)
+    qa = max(int(np.max(np.abs(r - c))) if r.size else 0, 1)
     if qa > q:
         raise ValueError(f"cholesky_band: half-bandwidth {qa} > {q}")
+    lower = r >= c
     ab = np.zeros((qa + 1, n))
-    for k in range(qa + 1):
-        ab[k, : n - k] = np.diagonal(D, -k)
+    ab[r[lower] - c[lower], c[lower]] = v[lower]  # D[i + k, i] sits at ab[k, i]
     L = np.zeros((q + 1, n))
     L[: qa + 1] = sla.cholesky_banded(ab, lower=True)
     return L, 1.0 / L[0]

@@ -49,8 +49,10 @@ class ChainMesh:
 
 #: default memory bound (bytes) of one model; ``PILECOSIM_MEMORY_LIMIT`` (bytes) overrides it
 MEMORY_LIMIT = 2e9
-#: what a 1D chain model holds per node (vectors, sparse matrices, step caches), bytes
-BYTES_PER_NODE = 400.0
+#: what a 1D chain model holds per node (vectors, sparse matrices, band factors, the packed
+#: state and output buffers), bytes: the pile's set-up peaks at 1.05 kB per node (measured
+#: with tracemalloc from 6,300 to 12,600 nodes, where the per-node figure is flat)
+BYTES_PER_NODE = 1200.0
 
 
 def memory_limit() -> float:

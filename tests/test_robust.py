@@ -95,7 +95,7 @@ def test_pile_density_range_too():
 
 
 @pytest.mark.parametrize("cls,dz,figure", [(Hammer, 1e-300, "more than 1000 PB"), (Hammer, 0.002, "about 3.08 GB"),
-                                           (Pile, 1e-300, "more than 1000 PB"), (Pile, 1e-5, "about 2.52 GB")])
+                                           (Pile, 1e-300, "more than 1000 PB"), (Pile, 1e-5, "about 7.56 GB")])
 def test_tiny_grid_steps_are_refused_with_the_memory_figure_before_allocation(cls, dz, figure):
     with pytest.raises(ParameterError, match=rf"'dz' = {dz!r} m .* would need {figure} of memory, above the "
                                              r"limit of 2 GB"):
@@ -308,3 +308,27 @@ def test_boolean_inputs_follow_the_parameters_rule():
     assert s.on is False
     with pytest.raises(ValueError, match=r"on = 'maybe': expected a Boolean"):
         s.set("on", "maybe")
+
+
+def test_pile_setup_memory_is_linear_in_the_nodes_and_within_the_memory_check():
+    """The memory check estimates BYTES_PER_NODE per node; the pile's set-up peak (traced)
+    stays under it and doubles with the node count (the band helpers once made the sparse
+    matrices dense: 51 kB per node at 6,300 nodes, growing with n)."""
+    import tracemalloc
+
+    from components.pile import Pile
+    from structural.mesh1d import BYTES_PER_NODE
+
+    Pile(dz=0.5).setup()  # imports and compiled kernels loaded outside the trace
+    peaks = []
+    for dz in (0.02, 0.01):
+        pile = Pile(dz=dz)
+        tracemalloc.start()
+        try:
+            pile.setup()
+            peaks.append((tracemalloc.get_traced_memory()[1], pile.model.n_nodes))
+        finally:
+            tracemalloc.stop()
+    (p1, n1), (p2, n2) = peaks
+    assert p2 / n2 < BYTES_PER_NODE and p1 / n1 < BYTES_PER_NODE
+    assert 1.6 < p2 / p1 < 2.4 and 1.9 < n2 / n1 < 2.1
