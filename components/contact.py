@@ -25,7 +25,6 @@ linear case (all springs closed) ``W_pile + W_sleeve = -(E_spring - E_spring(t0)
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
@@ -33,6 +32,7 @@ import numpy as np
 from cosim.component import Component, component
 from cosim.errors import ParameterError
 from cosim.ports import finite, input_port, non_negative, output_port, parameter, positive
+from structural import kernels
 from structural.contact import MODES, ContactLaw, ContactSpec
 from structural.sleeve import SleeveGeometry
 
@@ -44,6 +44,11 @@ GEOMETRY_PARAMETERS = ("pile_length", "follower_length", "penetration", "dz", "s
 _DISPLACEMENTS = ("u_pile_x", "u_pile_y", "u_sleeve", "rot_sleeve")
 _FORCE_DEPS = _DISPLACEMENTS + ("v_pile_z", "v_sleeve")
 _ALL_DISP = _DISPLACEMENTS + ("w_pile",)
+#: the inputs in the order of the packed vector (structural.kernels.contact_layout)
+_PACKED = ("u_pile_x", "u_pile_y", "w_pile", "u_sleeve", "rot_sleeve", "v_pile_z", "v_sleeve")
+_FORCES = ("q_pile_x", "q_pile_y", "q_pile_z", "F_sleeve", "M_sleeve")
+#: inputs the law does not read (ports for wiring symmetry), kept in the state all the same
+_UNUSED_INPUTS = ("v_pile_x", "v_pile_y", "omega_sleeve")
 
 
 def _mode_ok(instance: Any, attribute: Any, value: Any) -> None:
@@ -145,60 +150,58 @@ class Contact(Component):
         self.d_nodes[...] = law.depths
         self._u_ref = np.array(np.broadcast_to(np.asarray(self.u_sleeve_ref, float), (3,)))
         self._rot_ref = np.array(np.broadcast_to(np.asarray(self.rot_sleeve_ref, float), (3,)))
-        n = law.depths.size
+        n = self._n = law.depths.size
         y_ref = np.concatenate([np.zeros(3 * n), self._u_ref, self._rot_ref])
-        self._r0 = law.R @ y_ref if np.any(y_ref) else None
-        self._n3 = 3 * n
-        # two sets of buffers: the outputs of the last evaluation and those at the last
-        # communication point a step was taken from (the trapezoidal works need both)
-        self._slots = (law.buffers(), law.buffers())
-        self._now: int = 0  # slot of the last evaluation
-        self._prev: int | None = None  # slot of the point the last step started from
-        self._key: bytes | None = None  # the inputs the outputs in slot _now belong to
-        self._W = (0.0, 0.0)
+        self._C, self._par = law.kernel_constants(law.R @ y_ref if np.any(y_ref) else None)
+        lay = kernels.contact_layout(n)
+        # The inputs the law reads are views of one packed vector (the setters write into it
+        # in place), the outputs views of one state vector the law writes in place: one call
+        # per evaluation, which also tells whether the inputs changed since the last one.
+        x = self._x = np.zeros(lay["x"].stop)
+        N = 3 * n + 6
+        for name, part in zip(_PACKED, np.split(x, [n, 2 * n, 3 * n, 3 * n + 3, N, N + n])):
+            setattr(self, name, part)
+        st = self._st = np.zeros(lay["size"].stop)
+        p = st[lay["p"]]
+        for name, part in zip(_FORCES, np.split(p, [n, 2 * n, 3 * n, 3 * n + 3])):
+            setattr(self, name, part)
+        self.in_contact = st[lay["active"]]
+        self.f_segment = st[lay["f_n"]]
+        self._scalars = st[lay["s"]][:4]
+        compiled = kernels.NUMBA if self._compiled is None else self._compiled
+        self._evaluate = kernels.contact_evaluate if compiled else law.evaluate_state
+        self._step = kernels.contact_step if compiled else law.step_state
         self.evaluate()
+
+    #: None: the compiled kernels when numba is installed; False: the numpy path (tests)
+    _compiled = None
 
     def evaluate(self) -> None:
         """The outputs for the current inputs; the law is evaluated once per set of input
         values (the master asks again as other components' outputs propagate)."""
-        write = 0 if self._prev is None else 1 - self._prev
-        b = self._slots[write]
-        y = b.y
-        np.concatenate((self.u_pile_x, self.u_pile_y, self.w_pile, self.u_sleeve, self.rot_sleeve), out=y)
-        key = y.tobytes()
-        if self.friction > 0.0:
-            key += self.v_pile_z.tobytes() + self.v_sleeve.tobytes()
-        if key == self._key:
-            return
-        self._key = key
-        self._now = write
-        self.E_spring = self._law.evaluate_packed(y, self.v_pile_z, self.v_sleeve, b, self._r0)
-        self.q_pile_x = b.q_x
-        self.q_pile_y = b.q_y
-        self.q_pile_z = b.q_z
-        self.F_sleeve = b.F
-        self.M_sleeve = b.M
-        self.in_contact = b.active
-        self.f_segment = b.f_n
-        self.F_interaction = math.hypot(b.F[0], b.F[1])
-        W_p, W_s = self._W
-        if self._prev is not None:
-            a = self._slots[self._prev]
-            dp, dy, n3 = b.dp, b.dy, self._n3
-            np.add(a.p, b.p, out=dp)
-            np.subtract(y, a.y, out=dy)
-            W_p += 0.5 * float(dp[:n3] @ dy[:n3])
-            W_s += 0.5 * float(dp[n3:] @ dy[n3:])
-        self.W_pile = W_p
-        self.W_sleeve = W_s
+        if self._evaluate(self._x, self._C, self._par, self._st):
+            self.E_spring, self.F_interaction, self.W_pile, self.W_sleeve = self._scalars.tolist()
 
     def initialise(self) -> None:
         self.evaluate()
 
     def do_step(self, t: float, h: float) -> None:
-        self.evaluate()  # the inputs at t_n, in case the master did not ask for the outputs
-        self._prev = self._now
-        self._W = (self.W_pile, self.W_sleeve)
+        # the outputs at t_n (in case the master did not ask for them), which the step's
+        # trapezoidal works start from
+        if self._step(self._x, self._C, self._par, self._st):
+            self.E_spring, self.F_interaction, self.W_pile, self.W_sleeve = self._scalars.tolist()
+
+    def get_state(self) -> dict[str, Any]:
+        return {"x": self._x.copy(), "st": self._st.copy(),
+                "free": {name: getattr(self, name).copy() for name in _UNUSED_INPUTS}}
+
+    def set_state(self, state: dict[str, Any]) -> None:
+        # in place: the ports stay views of the packed vectors
+        self._x[...] = state["x"]
+        self._st[...] = state["st"]
+        for name, value in state["free"].items():
+            getattr(self, name)[...] = value
+        self.E_spring, self.F_interaction, self.W_pile, self.W_sleeve = self._scalars.tolist()
 
 
 def pile_connections(pile: str = "pile", contact: str = "contact", template: str | None = "template",

@@ -239,6 +239,75 @@ class ContactLaw:
         np.greater(pen, 0.0, out=buf.active)
         return 0.5 * float(buf.f_n @ pen)
 
+    # ------------------------------------------------------------ the step loop's form
+    def kernel_constants(self, r0: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """``C`` and ``par`` of :func:`structural.kernels.contact_evaluate` for this law and
+        the reference relative displacement ``r0`` (2S, or None)."""
+        n, spec = self.depths.size, self.spec
+        C = np.zeros((n + 6, n))
+        C[:n] = self.B
+        C[n] = self.k_seg
+        C[n + 1] = self.centroids
+        C[n + 2] = self.B.sum(axis=1)
+        C[n + 3] = self.B @ self.depths
+        if r0 is not None:
+            C[n + 4], C[n + 5] = np.asarray(r0, float).reshape(2, n)
+        par = np.array([float(self.radial), spec.clearance, *self.normal, spec.friction, spec.friction_velocity])
+        return C, par
+
+    def evaluate_state(self, x: np.ndarray, C: np.ndarray, par: np.ndarray, st: np.ndarray) -> int:
+        """:func:`structural.kernels.contact_evaluate` on the numpy path (:meth:`evaluate_packed`
+        and two dot products; ``C`` supplies ``r0``, ``par`` is implied by the law): the
+        reference the compiled kernel is tested against, and the path without numba."""
+        n = self.depths.size
+        N, X = 3 * n + 6, 4 * n + 9
+        L = self._layout()
+        s = st[L["s"]]
+        m = X if self.spec.friction > 0.0 else N
+        if s[6] != 0.0 and np.array_equal(x[:m], st[:m]):
+            return 0
+        st[:X] = x
+        y, v_z, v_s = st[:N], st[N:N + n], st[N + n:X]
+        buf = self._scratch
+        r0 = self._r0_of(C)
+        s[0] = self.evaluate_packed(y, v_z, v_s, buf, r0)
+        p = st[L["p"]]
+        p[...] = buf.p
+        st[L["f_n"]] = buf.f_n
+        st[L["active"]] = buf.active
+        s[1] = math.hypot(p[3 * n], p[3 * n + 1])
+        W_p, W_s = s[4], s[5]
+        if s[7] != 0.0:
+            dp = st[L["p_a"]] + p
+            dy = y - st[L["y_a"]]
+            W_p += 0.5 * float(dp[:3 * n] @ dy[:3 * n])
+            W_s += 0.5 * float(dp[3 * n:] @ dy[3 * n:])
+        s[2], s[3], s[6] = W_p, W_s, 1.0
+        return 1
+
+    def step_state(self, x: np.ndarray, C: np.ndarray, par: np.ndarray, st: np.ndarray) -> int:
+        """:func:`structural.kernels.contact_step` on the numpy path."""
+        r = self.evaluate_state(x, C, par, st)
+        L = self._layout()
+        st[L["y_a"]] = st[:L["y_a"].stop - L["y_a"].start]
+        st[L["p_a"]] = st[L["p"]]
+        s = st[L["s"]]
+        s[4], s[5], s[7] = s[2], s[3], 1.0
+        return r
+
+    def _layout(self) -> dict[str, slice]:
+        if getattr(self, "_lay", None) is None:
+            from .kernels import contact_layout
+
+            self._lay = contact_layout(self.depths.size)
+            self._scratch = self.buffers()
+        return self._lay
+
+    def _r0_of(self, C: np.ndarray) -> np.ndarray | None:
+        n = self.depths.size
+        r0 = C[n + 4:n + 6].reshape(-1)
+        return r0 if np.any(r0) else None
+
     def evaluate(
         self,
         u_x: np.ndarray,

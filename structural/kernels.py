@@ -467,3 +467,176 @@ def dot(x, y):
 def compiled() -> bool:
     """True when the kernels run compiled (numba installed and not disabled)."""
     return NUMBA
+
+
+# --------------------------------------------------------------------------- contact
+__all__ += ["contact_layout", "contact_evaluate", "contact_shift", "contact_step"]
+
+
+def contact_layout(n: int) -> dict[str, slice]:
+    """Where :func:`contact_evaluate` keeps things in its one state vector, for ``n`` pile
+    nodes (as many segments): ``x`` the packed inputs of the last evaluation
+    ``[u_x, u_y, w, u_s (3), rot_s (3), v_z, v_s (3)]`` (its first ``3n + 6`` are the
+    displacements ``y`` of :meth:`structural.contact.ContactLaw.evaluate_packed`), ``y_a``
+    and ``p_a`` the displacements and forces at the point the last step started from,
+    ``p = [q_x, q_y, q_z, F (3), M (3)]``, ``f_n``, ``active`` and ``s`` = (E_spring,
+    F_interaction, W_pile, W_sleeve, W_pile at a, W_sleeve at a, evaluated, have a)."""
+    N, X = 3 * n + 6, 4 * n + 9
+    cuts = {"x": X, "y_a": N, "p_a": N, "p": N, "f_n": n, "active": n, "s": 8}
+    out, k = {}, 0
+    for name, size in cuts.items():
+        out[name] = slice(k, k + size)
+        k += size
+    out["size"] = slice(0, k)
+    return out
+
+
+@_jit
+def contact_evaluate(x, C, par, st):
+    """The contact law (:meth:`structural.contact.ContactLaw.evaluate_packed`) and the
+    trapezoidal works in one call, on the packed inputs ``x`` into the state vector ``st``
+    (:func:`contact_layout`).  ``C`` (n + 6, n): rows 0..n-1 the segment means ``B[s, i]``,
+    then ``k_s``, the centroids ``d_s``, ``sum_i B_si``, ``sum_i B_si d_i`` and the reference
+    relative displacement ``r0`` (x, y); ``par`` = (radial, clearance, n_x, n_y, mu, v_reg).
+    Returns 0 and changes nothing when the inputs the law reads equal those of the last
+    evaluation, else 1.  Works: ``W = W_a + 1/2 (p_a + p) . (y - y_a)`` split at the
+    pile's ``3n`` entries, from the point ``a`` of :func:`contact_shift` (none before the first)."""
+    n = C.shape[1]
+    N = 3 * n + 6
+    X = N + n + 3
+    o_ya = X
+    o_pa = o_ya + N
+    o_p = o_pa + N
+    o_fn = o_p + N
+    o_ac = o_fn + n
+    o_s = o_ac + n
+    radial = par[0] != 0.0
+    g = par[1]
+    mu = par[4]
+    # the inputs the law reads: velocities only with friction
+    m = X if mu > 0.0 else N
+    if st[o_s + 6] != 0.0:
+        same = True
+        for k in range(m):
+            if x[k] != st[k]:
+                same = False
+                break
+        if same:
+            return 0
+    for k in range(X):
+        st[k] = x[k]
+    ux0 = x[3 * n]
+    uy0 = x[3 * n + 1]
+    rx0 = x[3 * n + 3]
+    ry0 = x[3 * n + 4]
+    kseg = C[n]
+    cen = C[n + 1]
+    ones = C[n + 2]
+    bd = C[n + 3]
+    r0x = C[n + 4]
+    r0y = C[n + 5]
+    for i in range(N):
+        st[o_p + i] = 0.0
+    e = 0.0
+    Fx = Fy = Mx = My = 0.0
+    for s in range(n):
+        bx = 0.0
+        by = 0.0
+        for i in range(n):
+            bx += C[s, i] * x[i]
+            by += C[s, i] * x[n + i]
+        r_x = bx - (ux0 + ry0 * cen[s]) - r0x[s]
+        r_y = by - (uy0 - rx0 * cen[s]) - r0y[s]
+        k = kseg[s]
+        if radial:
+            rho = np.hypot(r_x, r_y)
+            if g == 0.0:
+                pen = rho
+                f_x = -k * r_x
+                f_y = -k * r_y
+            else:
+                pen = rho - g
+                if pen < 0.0:
+                    pen = 0.0
+                sc = pen / rho if rho > 0.0 else 0.0
+                f_x = r_x * (-k * sc)
+                f_y = r_y * (-k * sc)
+        else:
+            pen = par[2] * r_x + par[3] * r_y - g
+            if pen < 0.0:
+                pen = 0.0
+            kp = -k * pen
+            f_x = kp * par[2]
+            f_y = kp * par[3]
+        fn = k * pen
+        st[o_fn + s] = fn
+        st[o_ac + s] = 1.0 if pen > 0.0 else 0.0
+        e += fn * pen
+        for i in range(n):
+            st[o_p + i] += C[s, i] * f_x
+            st[o_p + n + i] += C[s, i] * f_y
+        Fx -= ones[s] * f_x
+        Fy -= ones[s] * f_y
+        Mx += bd[s] * f_y
+        My -= bd[s] * f_x
+    Fz = 0.0
+    if mu > 0.0:
+        vr = par[5]
+        vs = x[N + n + 2]
+        for s in range(n):
+            v = 0.0
+            for i in range(n):
+                v += C[s, i] * x[N + i]
+            f_z = -mu * st[o_fn + s] * np.tanh((v - vs) / vr)
+            for i in range(n):
+                st[o_p + 2 * n + i] += C[s, i] * f_z
+        for i in range(n):
+            Fz -= st[o_p + 2 * n + i]
+    st[o_p + 3 * n] = Fx
+    st[o_p + 3 * n + 1] = Fy
+    st[o_p + 3 * n + 2] = Fz
+    st[o_p + 3 * n + 3] = Mx
+    st[o_p + 3 * n + 4] = My
+    st[o_s] = 0.5 * e
+    st[o_s + 1] = np.hypot(Fx, Fy)
+    W_p = st[o_s + 4]
+    W_s = st[o_s + 5]
+    if st[o_s + 7] != 0.0:
+        sp_ = 0.0
+        for k in range(3 * n):
+            sp_ += (st[o_pa + k] + st[o_p + k]) * (x[k] - st[o_ya + k])
+        ss = 0.0
+        for k in range(3 * n, N):
+            ss += (st[o_pa + k] + st[o_p + k]) * (x[k] - st[o_ya + k])
+        W_p += 0.5 * sp_
+        W_s += 0.5 * ss
+    st[o_s + 2] = W_p
+    st[o_s + 3] = W_s
+    st[o_s + 6] = 1.0
+    return 1
+
+
+@_jit
+def contact_shift(st, n):
+    """Make the last evaluation the point the next step starts from (``y_a, p_a, W_a``)."""
+    N = 3 * n + 6
+    X = N + n + 3
+    o_ya = X
+    o_pa = o_ya + N
+    o_p = o_pa + N
+    o_s = o_p + N + 2 * n
+    for k in range(N):
+        st[o_ya + k] = st[k]
+        st[o_pa + k] = st[o_p + k]
+    st[o_s + 4] = st[o_s + 2]
+    st[o_s + 5] = st[o_s + 3]
+    st[o_s + 7] = 1.0
+
+
+@_jit
+def contact_step(x, C, par, st):
+    """:func:`contact_evaluate` (if the inputs changed) then :func:`contact_shift`: a contact
+    component's ``do_step`` in one call.  Returns what :func:`contact_evaluate` returned."""
+    r = contact_evaluate(x, C, par, st)
+    contact_shift(st, C.shape[1])
+    return r

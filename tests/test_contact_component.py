@@ -154,3 +154,74 @@ def test_energy_with_clearance_converges_at_second_order() -> None:
     rate = np.polyfit(np.log(hs), np.log(err), 1)[0]
     assert rate > 1.8
     assert err[-1] < 2e-5
+
+
+# ----------------------------------------------------------------------------- step-loop paths
+_OUTPUTS = ("q_pile_x", "q_pile_y", "q_pile_z", "F_sleeve", "M_sleeve", "in_contact", "f_segment", "F_interaction",
+            "E_spring", "W_pile", "W_sleeve")
+
+
+def _drive(c: Contact, steps: int = 40, seed: int = 3) -> np.ndarray:
+    """Outputs after every call of a master-like sequence: inputs changed in two batches with
+    an evaluate after each (as the master's propagation does), a repeated evaluate, a step."""
+    rng = np.random.default_rng(seed)
+    n = c.ports["u_pile_x"].shape[0]
+    rows = []
+
+    def out() -> None:
+        rows.append(np.concatenate([np.ravel(c.get(name)) for name in _OUTPUTS]))
+
+    for _ in range(steps):
+        c.set("u_pile_x", 1e-3 * rng.normal(size=n))
+        c.set("v_pile_z", 0.05 * rng.normal(size=n))
+        c.evaluate()
+        out()
+        c.set("u_pile_y", 1e-3 * rng.normal(size=n))
+        c.set("w_pile", 1e-3 * rng.normal(size=n))
+        for name in ("u_sleeve", "rot_sleeve", "v_sleeve"):
+            c.set(name, 5e-4 * rng.normal(size=3))
+        c.evaluate()
+        c.evaluate()
+        out()
+        c.do_step(0.0, 1e-4)
+        out()
+    return np.array(rows)
+
+
+@pytest.mark.parametrize("params", [
+    {"clearance": 8e-4},
+    {"clearance": 0.0, "u_sleeve_ref": np.array([2e-4, -1e-4, 0.0]), "rot_sleeve_ref": np.array([1e-4, 3e-4, 0.0])},
+    {"mode": "one_sided", "azimuth": 30.0, "clearance": 2e-4},
+    {"clearance": 3e-4, "friction": 0.3, "friction_velocity": 1e-2, "dz": 0.25},
+])
+def test_compiled_step_loop_matches_the_numpy_path(params: dict) -> None:
+    # the one-call kernel (compiled when numba is installed) against the law's matrix form
+    runs = []
+    for compiled in (True, False):
+        c = Contact(**params)
+        c._compiled = compiled
+        c.setup()
+        c.initialise()
+        runs.append(_drive(c))
+    a, b = runs
+    n = Contact(**params).ports["u_pile_x"].shape[0]
+    closed = a[:, 3 * n + 6:4 * n + 6]  # in_contact
+    assert closed.max() == 1.0 and (closed.min() == 0.0 or params.get("clearance") == 0.0)
+    assert (np.abs(a[:, 2 * n:3 * n]).max() > 0.0) == ("friction" in params)  # q_pile_z
+    scale = np.max(np.abs(a), axis=0)
+    scale[scale == 0] = 1.0
+    assert np.max(np.abs(a - b) / scale) <= 1e-12
+
+
+@pytest.mark.parametrize("compiled", [True, False])
+def test_state_restore_is_exact(compiled: bool) -> None:
+    c = Contact(clearance=3e-4, friction=0.3, friction_velocity=1e-2)
+    c._compiled = compiled
+    c.setup()
+    c.initialise()
+    _drive(c, 5, seed=1)
+    saved = c.get_state()
+    first = _drive(c, 5, seed=2)
+    c.set_state(saved)
+    again = _drive(c, 5, seed=2)
+    assert np.array_equal(first, again)
