@@ -26,6 +26,7 @@ Initialisation: static equilibrium under self-weight and the initial ``F_sleeve`
 from __future__ import annotations
 
 import functools
+import math
 from typing import Any
 
 import numpy as np
@@ -37,6 +38,7 @@ from cosim.ports import input_port, non_negative, output_port, parameter, positi
 __all__ = ["Template"]
 
 _ACC = ("F_sleeve", "M_sleeve")
+_ENERGIES = frozenset({"E_kin", "E_strain", "W_sleeve", "W_gravity", "W_damp"})
 
 
 def _spec(path: str) -> Any:
@@ -137,11 +139,27 @@ class Template(Component):
                                        cutoff_hz=self.cutoff, damping=damping, g=self.g, warping=bool(self.warping))
         except SpecError as exc:
             raise ParameterError(f"{label}: {exc}") from exc
-        self._loads = np.zeros((1, 6))
+        # The loads are one vector the setters write into (F_sleeve, M_sleeve are views of
+        # it); the motion and acceleration outputs are views of the model's arrays, which
+        # its step and accelerations_into write in place: no copies, no gathering per step.
+        loads = self._loads = np.zeros(6)
+        self.F_sleeve, self.M_sleeve = loads[:3], loads[3:]
+        m = self.model
+        u, v = m.motion
+        self.u_sleeve, self.rot_sleeve, self.v_sleeve, self.omega_sleeve = u[:3], u[3:], v[:3], v[3:]
+        self.a_sleeve, self.alpha_sleeve = m.acc[:3], m.acc[3:6]
+        if spec.accelerometers:
+            self.a_accel = m.acc[6:]
+        self._energies = True
+        self._publish()
+
+    def select_outputs(self, names: Any) -> None:
+        """Publish the energies and works only when one of them is read (else they read NaN);
+        the model's own bookkeeping, and so every other output, is unchanged either way."""
+        self._energies = names is None or not frozenset(names).isdisjoint(_ENERGIES)
         self._publish()
 
     def initialise(self) -> None:
-        self._gather()
         if self.static_init:
             self.model.initialise(self._loads)
         else:
@@ -152,7 +170,6 @@ class Template(Component):
 
     def static_solve(self) -> None:
         """Static deflection under self-weight and the current F_sleeve, M_sleeve, at rest."""
-        self._gather()
         self.model.initialise(self._loads)
         self.E_strain_0 = self.model.E_strain
         self._publish()
@@ -161,32 +178,20 @@ class Template(Component):
     def max_step(self) -> float:
         return self.model.max_step()
 
-    def _gather(self) -> None:
-        self._loads[0, :3] = self.F_sleeve
-        self._loads[0, 3:] = self.M_sleeve
-
     def evaluate(self) -> None:
-        self._gather()
-        acc, readings = self.model.accelerations(self._loads)
-        a = acc[0]
-        self.a_sleeve = a[:3]
-        self.alpha_sleeve = a[3:]
-        if self.model.spec.accelerometers:
-            self.a_accel = readings
+        self.model.accelerations_into(self._loads)
 
     def do_step(self, t: float, h: float) -> None:
-        self._gather()
         self.model.step(h, self._loads)
-        self._publish()
+        if self._energies:
+            self._publish()
 
     def _publish(self) -> None:
+        """The energy outputs (the motion outputs are views the model keeps current)."""
+        if not self._energies:
+            self.E_kin = self.E_strain = self.W_sleeve = self.W_gravity = self.W_damp = math.nan
+            return
         m = self.model
-        u, v = m.sleeve_motion()
-        u, v = u[0], v[0]
-        self.u_sleeve = u[:3]
-        self.rot_sleeve = u[3:]
-        self.v_sleeve = v[:3]
-        self.omega_sleeve = v[3:]
         self.E_kin = m.E_kin
         self.E_strain = m.E_strain
         self.W_sleeve = m.W_sleeve

@@ -423,36 +423,74 @@ def cd_step_diag(h, f, w, w_prev, v, Kw, k, inv, c, mass, energies, out):
     return 0.5 * e_kin, 0.5 * e_strain, w_ext, h * w_damp
 
 
+__all__ += ["modal_evaluate"]
+
+
 @_jit
-def modal_step(h, loads, G, f_g, w, w_prev, v, Kw, k, inv, c, mass, energies, out, f, f_s, motion):
-    """The template's step in one call: modal sleeve force ``f_s = G^T loads``, total modal
-    force ``f = f_s + f_g``, :func:`cd_step_diag`, the works of ``f_s`` and ``f_g``, and the
-    boundary motion at t_n+1 into ``motion`` (2, nr): ``G w_{n+1}`` and ``G`` times the
-    velocity estimate ``(3 v_{n+1/2} - v_{n-1/2}) / 2``.
-    Returns the four energies of :func:`cd_step_diag` and the two works' increments."""
-    nr, m = G.shape
+def modal_evaluate(loads, AT, cons, v, Kw, qa, acc):
+    """The template's accelerations at t_n in one call: ``qa = inv (G^T loads + f_g - K w -
+    c v)`` (the increment :func:`modal_step` takes) and ``acc = A qa`` (the sleeve DOFs'
+    accelerations, then the accelerometers'), in one pass over the modes.  ``AT`` (m, R) is
+    ``A^T`` for the rows ``A = [G; C_acc]`` (``G`` the first ``loads.size``), ``cons`` = (k,
+    inv, c, mass, f_g) of the step size (rows)."""
+    m, R = AT.shape
+    nr = loads.shape[0]
+    inv, c, f_g = cons[1], cons[2], cons[4]
+    for r in range(R):
+        acc[r] = 0.0
     for i in range(m):
-        s = 0.0
+        fs = 0.0
         for r in range(nr):
-            s += G[r, i] * loads[r]
-        f_s[i] = s
-        f[i] = s + f_g[i]
-    e = cd_step_diag(h, f, w, w_prev, v, Kw, k, inv, c, mass, energies, out)
+            fs += AT[i, r] * loads[r]
+        a = inv[i] * ((fs + f_g[i]) - Kw[i] - c[i] * v[i])
+        qa[i] = a
+        for r in range(R):
+            acc[r] += AT[i, r] * a
+
+
+@_jit
+def modal_step(h, loads, AT, cons, w, w_prev, v, Kw, energies, out, motion):
+    """The template's step in one call and one pass over the modes: modal sleeve force
+    ``f_s = G^T loads``, total modal force ``f = f_s + f_g``, the step of :func:`cd_step_diag`
+    (``out`` rows w_new, v_new, K w_new, dw), the works of ``f_s`` and ``f_g``, and the
+    boundary motion at t_n+1 into ``motion`` (2, nr): ``G w_{n+1}`` and ``G`` times the
+    velocity estimate ``(3 v_{n+1/2} - v_{n-1/2}) / 2``.  ``AT`` and ``cons`` as in
+    :func:`modal_evaluate` (few arguments: a call costs per argument).  Returns the four
+    energies of :func:`cd_step_diag` and the two works' increments."""
+    m = AT.shape[0]
+    nr = loads.shape[0]
+    k, inv, c, mass, f_g = cons[0], cons[1], cons[2], cons[3], cons[4]
     for r in range(nr):
-        su = 0.0
-        sv = 0.0
-        for i in range(m):
-            su += G[r, i] * out[0, i]
-            sv += G[r, i] * (1.5 * out[1, i] - 0.5 * v[i])
-        motion[0, r] = su
-        motion[1, r] = sv
-    dws = dwg = 0.0
-    if energies:
-        dq = out[3]
-        for i in range(m):
-            dws += f_s[i] * dq[i]
-            dwg += f_g[i] * dq[i]
-    return e[0], e[1], e[2], e[3], dws, dwg
+        motion[0, r] = 0.0
+        motion[1, r] = 0.0
+    e_kin = e_strain = w_ext = w_damp = dws = dwg = 0.0
+    for i in range(m):
+        fs = 0.0
+        for r in range(nr):
+            fs += AT[i, r] * loads[r]
+        f = fs + f_g[i]
+        vi = v[i]
+        vn = vi + h * (inv[i] * (f - Kw[i] - c[i] * vi))
+        wn = w[i] + h * vn
+        kwn = k[i] * wn
+        out[0, i] = wn
+        out[1, i] = vn
+        out[2, i] = kwn
+        if energies:
+            d = 0.5 * (wn - w_prev[i])
+            out[3, i] = d
+            w_ext += f * d
+            dws += fs * d
+            dwg += f_g[i] * d
+            vb = 0.5 * (vn + vi)
+            w_damp += c[i] * vb * vb
+            e_kin += mass[i] * vn * vn
+            e_strain += w[i] * kwn
+        ve = 1.5 * vn - 0.5 * vi
+        for r in range(nr):
+            motion[0, r] += AT[i, r] * wn
+            motion[1, r] += AT[i, r] * ve
+    return 0.5 * e_kin, 0.5 * e_strain, w_ext, h * w_damp, dws, dwg
 
 
 @_jit

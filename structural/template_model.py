@@ -542,12 +542,25 @@ class TemplateModel:
                                        self.c_modal if (alpha or beta) else None)
         self._h = 0.0
         self._Gb = np.ascontiguousarray(self._Gb)
-        self._f_buf, self._fs_buf = np.empty(len(self.omega)), np.empty(len(self.omega))
         acc = [self.point_row(a.node, np.asarray(a.position), np.asarray(a.direction)) for a in spec.accelerometers]
         self._C_acc = np.array(acc).reshape(len(acc), self.phi.shape[1])
+        # the step loop's form: the rows that give outputs from modal vectors, the sleeve
+        # DOFs' first, then the accelerometers'; the per-step-size constants (k, inv, c,
+        # mass, f_g) as rows of one array (few kernel arguments: a call costs per argument)
+        self._A = np.vstack([self._Gb, self._C_acc])
+        self._AT = np.ascontiguousarray(self._A.T)  # the kernels' one pass over the modes reads rows of it
+        self._cons: dict[float, np.ndarray] = {}
+        self._qa = np.empty(len(self.omega))
+        #: (2, 6 n_sleeves): the sleeves' displacement and velocity at t_n, kept with the
+        #: state and written in place (a component's ports may be views of it)
+        self.motion = np.zeros((2, self._Gb.shape[0]))
+        #: the accelerations of the last :meth:`accelerations_into`: sleeve DOFs, then the
+        #: accelerometers (written in place)
+        self.acc = np.zeros(self._A.shape[0])
         self.W_sleeve = 0.0
         self.W_gravity = 0.0
         self.integ.reset()
+        self._update_motion()
 
     # ------------------------------------------------------------------ topology helpers
     def dofs(self, node: str) -> np.ndarray:
@@ -598,6 +611,25 @@ class TemplateModel:
         self.integ.reset(q0)
         self.W_sleeve = 0.0
         self.W_gravity = 0.0
+        self._update_motion()
+
+    def _update_motion(self) -> None:
+        self.motion[0] = self._Gb @ self.integ.w
+        self.motion[1] = self._Gb @ self.integ.velocity()
+
+    def _constants(self, h: float) -> np.ndarray:
+        """(5, m) rows k, inv, c, mass, f_g of the compiled kernels for step ``h`` (the
+        integrator's cached solver of that step size)."""
+        cons = self._cons.get(h)
+        if cons is None:
+            if len(self._cons) > 16:  # a run with changing step sizes: keep the cache small
+                self._cons.clear()
+            S = self.integ.solver(h)
+            m = len(self.omega)
+            c = self.c_modal if (self.alpha or self.beta) else np.zeros(m)
+            cons = self._cons[h] = np.ascontiguousarray(np.vstack([
+                self.omega**2, np.broadcast_to(S.inverse, (m,)), c, np.broadcast_to(S.mass, (m,)), self.fg_modal]))
+        return cons
 
     # ------------------------------------------------------------------ dynamics
     def max_step(self) -> float:
@@ -610,15 +642,13 @@ class TemplateModel:
         """Advance t_n -> t_n + h with the sleeve loads at t_n."""
         integ = self.integ
         if integ._diag_kernel:
-            S = integ.solver(h)
+            if type(loads) is not np.ndarray or loads.ndim != 1:
+                loads = np.ascontiguousarray(loads, float).reshape(-1)
             out = np.empty((4, self.n_modes))
-            motion = np.empty((2, self._Gb.shape[0]))
-            e = kernels.modal_step(h, np.ascontiguousarray(loads, float).reshape(-1), self._Gb, self.fg_modal, integ.w,
-                                   integ.w_prev, integ.v_half, integ.Kw, integ._k_diag, S.inverse, integ._c_diag, S.mass,
-                                   integ.energies, out, self._f_buf, self._fs_buf, motion)
-            integ.advance(h, out, e[:4])
-            # the sleeves' motion came with the step; valid while the state is this one
-            self._motion, self._motion_for = motion, integ.w
+            # the sleeves' motion at t_n+1 comes with the step, into self.motion
+            e = kernels.modal_step(h, loads, self._AT, self._constants(h), integ.w, integ.w_prev, integ.v_half,
+                                          integ.Kw, integ.energies, out, self.motion)
+            integ.advance(h, out, e)
             self.W_sleeve += e[4]
             self.W_gravity += e[5]
             self._h = h
@@ -629,6 +659,7 @@ class TemplateModel:
         self.W_sleeve += float(fs @ dq)
         self.W_gravity += float(self.fg_modal @ dq)
         self._h = h
+        self._update_motion()
 
     def sleeve_displacement(self) -> np.ndarray:
         """(n_sleeves, 6): translations (m) and rotations (rad) of the coupled sleeves at t_n."""
@@ -638,12 +669,10 @@ class TemplateModel:
         return (self._Gb @ self.integ.velocity()).reshape(-1, 6)
 
     def sleeve_motion(self) -> tuple[np.ndarray, np.ndarray]:
-        """:meth:`sleeve_displacement` and :meth:`sleeve_velocity` together: from the compiled
-        step when it computed them for the current state (not after a restore), else here."""
-        if getattr(self, "_motion_for", None) is self.integ.w:
-            m = self._motion
-            return m[0].reshape(-1, 6), m[1].reshape(-1, 6)
-        return self.sleeve_displacement(), self.sleeve_velocity()
+        """:meth:`sleeve_displacement` and :meth:`sleeve_velocity` together, as views of
+        :attr:`motion` (kept with the state: the compiled step computes it with the step)."""
+        m = self.motion
+        return m[0].reshape(-1, 6), m[1].reshape(-1, 6)
 
     def modal_acceleration(self, loads: np.ndarray) -> np.ndarray:
         return self.integ.increment(self._h, self._modal_load(loads) + self.fg_modal)
@@ -656,6 +685,16 @@ class TemplateModel:
         """:meth:`sleeve_acceleration` and :meth:`accelerometers` from one modal acceleration."""
         qa = self.modal_acceleration(loads)
         return (self._Gb @ qa).reshape(-1, 6), self._C_acc @ qa
+
+    def accelerations_into(self, loads: np.ndarray) -> np.ndarray:
+        """:meth:`accelerations` written into :attr:`acc` (sleeve DOFs, then accelerometers)
+        and returned; ``loads`` flat (6 n_sleeves,).  One compiled call on the kernel path."""
+        integ = self.integ
+        if integ._diag_kernel:
+            kernels.modal_evaluate(loads, self._AT, self._constants(self._h), integ.v_half, integ.Kw, self._qa, self.acc)
+        else:
+            np.dot(self._A, self.modal_acceleration(loads), out=self.acc)
+        return self.acc
 
     def accelerometers(self, loads: np.ndarray) -> np.ndarray:
         """Readings (m/s2) of the file's accelerometers at t_n."""
@@ -693,16 +732,15 @@ class TemplateModel:
         return f if n is None else f[:n]
 
     def state(self) -> dict[str, Any]:
-        valid = getattr(self, "_motion_for", None) is self.integ.w
         return {"integ": self.integ.get_state(), "W_sleeve": self.W_sleeve, "W_gravity": self.W_gravity, "h": self._h,
-                "motion": self._motion.copy() if valid else None}
+                "motion": self.motion.copy()}
 
     def set_state(self, s: dict[str, Any]) -> None:
         self.integ.set_state(s["integ"])
         self.W_sleeve, self.W_gravity, self._h = s["W_sleeve"], s["W_gravity"], s["h"]
-        # the compiled step's sleeve motion goes with the state, so a restore is exact to the bit
-        motion = s.get("motion")
-        self._motion, self._motion_for = (motion.copy(), self.integ.w) if motion is not None else (None, None)
+        # the compiled step's sleeve motion goes with the state, so a restore is exact to the
+        # bit; in place, for views of it
+        self.motion[...] = s["motion"]
 
 
 def full_frequencies(spec: TemplateSpec, refinement: int = 1, supported: bool = True, **options: bool) -> np.ndarray:

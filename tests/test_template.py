@@ -287,3 +287,64 @@ def test_component_bad_parameters_are_named() -> None:
         Template(refinement=0)
     with pytest.raises(ParameterError, match="template_file"):
         Template(template_file="/nonexistent/t.toml").setup(0.0)
+
+
+# ------------------------------------------------------------------ step-loop paths
+_OUTS = ("u_sleeve", "rot_sleeve", "v_sleeve", "omega_sleeve", "a_sleeve", "alpha_sleeve", "a_accel", "E_kin",
+         "E_strain", "W_sleeve", "W_gravity", "W_damp")
+
+
+def _drive(t: Template, steps: int = 300) -> np.ndarray:
+    """Every output after each evaluate and step of a master-like sequence under a load pulse."""
+    rows = []
+    for k in range(steps):
+        s = math.sin(0.03 * k)
+        t.set("F_sleeve", np.array([5e5 * s, 1e5, -2e5 * s * s]))
+        t.set("M_sleeve", np.array([2e4, 3e4 * s, 1e3]))
+        t.evaluate()
+        rows.append(np.concatenate([np.ravel(t.get(n)) for n in _OUTS]))
+        t.do_step(k * 1e-5, 1e-5)
+        rows.append(np.concatenate([np.ravel(t.get(n)) for n in _OUTS]))
+    return np.array(rows)
+
+
+@pytest.fixture(scope="module")
+def damped_pair():
+    """A damped template on the compiled step loop and one on the numpy path, set up once."""
+    pair = []
+    for kernel in (True, False):
+        t = Template(damping_zeta1=0.02, damping_zeta2=0.03, damping_f1=5.0, damping_f2=200.0)
+        t.setup(0.0)
+        t.model.integ._diag_kernel = kernel and t.model.integ._diag_kernel
+        pair.append(t)
+    return pair
+
+
+def _fresh(t: Template) -> None:
+    t.set("F_sleeve", np.zeros(3))
+    t.set("M_sleeve", np.zeros(3))
+    t.initialise()
+
+
+def test_compiled_component_matches_the_numpy_path(damped_pair) -> None:
+    runs = []
+    for t in damped_pair:
+        _fresh(t)
+        runs.append(_drive(t))
+    a, b = runs
+    scale = np.max(np.abs(b), axis=0)
+    assert np.all(scale[:-5] > 0) and scale[-1] > 0  # every output moved, damping dissipated
+    assert np.max(np.abs(a - b) / scale) <= 1e-12
+
+
+def test_unselected_energies_read_nan_and_change_nothing_else(damped_pair) -> None:
+    t = damped_pair[0]
+    _fresh(t)
+    every = _drive(t, 60)
+    _fresh(t)
+    t.select_outputs(frozenset({"u_sleeve", "a_accel"}))
+    some = _drive(t, 60)
+    assert np.isnan(some[:, -5:]).all()
+    np.testing.assert_array_equal(some[:, :-5], every[:, :-5])
+    t.select_outputs(None)  # all again: the bookkeeping never stopped
+    assert t.get("W_damp") == t.model.W_damp > 0
