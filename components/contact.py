@@ -168,6 +168,7 @@ class Contact(Component):
         self.in_contact = st[lay["active"]]
         self.f_segment = st[lay["f_n"]]
         self._scalars = st[lay["s"]][:4]
+        self._args = (x, self._C, self._par, st)
         compiled = kernels.NUMBA if self._compiled is None else self._compiled
         self._evaluate = kernels.contact_evaluate if compiled else law.evaluate_state
         self._step = kernels.contact_step if compiled else law.step_state
@@ -179,7 +180,7 @@ class Contact(Component):
     def evaluate(self) -> None:
         """The outputs for the current inputs; the law is evaluated once per set of input
         values (the master asks again as other components' outputs propagate)."""
-        if self._evaluate(self._x, self._C, self._par, self._st):
+        if self._evaluate(*self._args):
             self.E_spring, self.F_interaction, self.W_pile, self.W_sleeve = self._scalars.tolist()
 
     def initialise(self) -> None:
@@ -188,7 +189,7 @@ class Contact(Component):
     def do_step(self, t: float, h: float) -> None:
         # the outputs at t_n (in case the master did not ask for them), which the step's
         # trapezoidal works start from
-        if self._step(self._x, self._C, self._par, self._st):
+        if self._step(*self._args):
             self.E_spring, self.F_interaction, self.W_pile, self.W_sleeve = self._scalars.tolist()
 
     def get_state(self) -> dict[str, Any]:

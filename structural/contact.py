@@ -257,56 +257,42 @@ class ContactLaw:
 
     def evaluate_state(self, x: np.ndarray, C: np.ndarray, par: np.ndarray, st: np.ndarray) -> int:
         """:func:`structural.kernels.contact_evaluate` on the numpy path (:meth:`evaluate_packed`
-        and two dot products; ``C`` supplies ``r0``, ``par`` is implied by the law): the
-        reference the compiled kernel is tested against, and the path without numba."""
-        n = self.depths.size
-        N, X = 3 * n + 6, 4 * n + 9
-        L = self._layout()
-        s = st[L["s"]]
-        m = X if self.spec.friction > 0.0 else N
-        if s[6] != 0.0 and np.array_equal(x[:m], st[:m]):
+        writing into views of ``st``, and two dot products; ``C`` supplies ``r0``, ``par`` is
+        implied by the law): the reference the compiled kernel is tested against, and the path
+        without numba."""
+        v = self._bound(st, C)
+        s = v.s
+        if s[6] != 0.0 and np.array_equal(x[:v.m], v.key):
             return 0
-        st[:X] = x
-        y, v_z, v_s = st[:N], st[N:N + n], st[N + n:X]
-        buf = self._scratch
-        r0 = self._r0_of(C)
-        s[0] = self.evaluate_packed(y, v_z, v_s, buf, r0)
-        p = st[L["p"]]
-        p[...] = buf.p
-        st[L["f_n"]] = buf.f_n
-        st[L["active"]] = buf.active
-        s[1] = math.hypot(p[3 * n], p[3 * n + 1])
+        v.x[...] = x
+        s[0] = self.evaluate_packed(v.y, v.v_z, v.v_s, v.buf, v.r0)
+        p, n3 = v.buf.p, v.n3
+        s[1] = math.hypot(p[n3], p[n3 + 1])
         W_p, W_s = s[4], s[5]
         if s[7] != 0.0:
-            dp = st[L["p_a"]] + p
-            dy = y - st[L["y_a"]]
-            W_p += 0.5 * float(dp[:3 * n] @ dy[:3 * n])
-            W_s += 0.5 * float(dp[3 * n:] @ dy[3 * n:])
+            dp, dy = v.buf.dp, v.buf.dy
+            np.add(v.p_a, p, out=dp)
+            np.subtract(v.y, v.y_a, out=dy)
+            W_p += 0.5 * float(dp[:n3] @ dy[:n3])
+            W_s += 0.5 * float(dp[n3:] @ dy[n3:])
         s[2], s[3], s[6] = W_p, W_s, 1.0
         return 1
 
     def step_state(self, x: np.ndarray, C: np.ndarray, par: np.ndarray, st: np.ndarray) -> int:
         """:func:`structural.kernels.contact_step` on the numpy path."""
         r = self.evaluate_state(x, C, par, st)
-        L = self._layout()
-        st[L["y_a"]] = st[:L["y_a"].stop - L["y_a"].start]
-        st[L["p_a"]] = st[L["p"]]
-        s = st[L["s"]]
+        v = self._bound(st, C)
+        v.y_a[...] = v.y
+        v.p_a[...] = v.buf.p
+        s = v.s
         s[4], s[5], s[7] = s[2], s[3], 1.0
         return r
 
-    def _layout(self) -> dict[str, slice]:
-        if getattr(self, "_lay", None) is None:
-            from .kernels import contact_layout
-
-            self._lay = contact_layout(self.depths.size)
-            self._scratch = self.buffers()
-        return self._lay
-
-    def _r0_of(self, C: np.ndarray) -> np.ndarray | None:
-        n = self.depths.size
-        r0 = C[n + 4:n + 6].reshape(-1)
-        return r0 if np.any(r0) else None
+    def _bound(self, st: np.ndarray, C: np.ndarray) -> "_StateViews":
+        v = getattr(self, "_views", None)
+        if v is None or v.st is not st or v.C is not C:
+            v = self._views = _StateViews(self, st, C)
+        return v
 
     def evaluate(
         self,
@@ -360,3 +346,24 @@ class ContactBuffers:
     def __setstate__(self, state: dict) -> None:
         self.__dict__.update(state)
         self._views()
+
+
+class _StateViews:
+    """Named views of a state vector of :func:`structural.kernels.contact_layout` for the
+    numpy path, with a :class:`ContactBuffers` whose outputs are views of it (no copies)."""
+
+    def __init__(self, law: ContactLaw, st: np.ndarray, C: np.ndarray):
+        from .kernels import contact_layout
+
+        n = law.depths.size
+        N, L = 3 * n + 6, contact_layout(n)
+        self.st, self.C, self.n3 = st, C, 3 * n
+        self.m = L["x"].stop if law.spec.friction > 0.0 else N  # the inputs the law reads
+        self.x, self.key = st[L["x"]], st[:self.m]
+        self.y, self.v_z, self.v_s = st[:N], st[N:N + n], st[N + n:L["x"].stop]
+        self.y_a, self.p_a, self.s = st[L["y_a"]], st[L["p_a"]], st[L["s"]]
+        buf = self.buf = law.buffers()
+        buf.p, buf.f_n, buf.active = st[L["p"]], st[L["f_n"]], st[L["active"]]
+        buf._views()
+        r0 = C[n + 4:n + 6].reshape(-1)
+        self.r0 = r0.copy() if np.any(r0) else None
