@@ -19,27 +19,13 @@ from __future__ import annotations
 
 import argparse
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-
-def _per_step(fns, n: int, rounds: int = 15) -> list[float]:
-    """us per call of each of ``fns``, timed in alternation (a burst of load from other
-    processes then hits all of them) and the best round kept (load only ever adds time)."""
-    best = [float("inf")] * len(fns)
-    for fn in fns:
-        fn()
-    for _ in range(rounds):
-        for i, fn in enumerate(fns):
-            t0 = time.perf_counter()
-            for _ in range(n):
-                fn()
-            best[i] = min(best[i], (time.perf_counter() - t0) / n * 1e6)
-    return best
+from benchmarks.template_step import _per_step  # noqa: E402  (timed in alternation, best round)
 
 
 def main() -> None:
@@ -83,7 +69,7 @@ def main() -> None:
             c.evaluate()
             c.do_step(0.0, 1e-5)
 
-        rows.append((compiled, n, *_per_step([law_step, comp_step], args.n)))
+        rows.append((compiled, n, *_per_step([law_step, comp_step], args.n, rounds=15)))
 
     print(f"contact: {rows[0][1]} pile nodes in the sleeve, friction {args.friction:g}, kernels "
           f"{'compiled (numba)' if kernels.NUMBA else 'not compiled (plain Python loops)'}")

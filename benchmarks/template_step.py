@@ -29,7 +29,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 
 def _per_step(fns, n: int, rounds: int = 9) -> list[float]:
-    """us per call of each of ``fns``, timed in alternation, best round kept."""
+    """us per call of each of ``fns``, timed in alternation (a burst of load from other
+    processes then hits all of them alike), the best round kept (load only ever adds time)."""
     best = [float("inf")] * len(fns)
     for fn in fns:
         fn()

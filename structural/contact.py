@@ -51,7 +51,11 @@ Packed form (the step loop's)
     ``r = R y`` and all forces ``p = [q_x, q_y, q_z, F, M] = G f`` one more, with ``G`` the
     rows above (``R^T`` to round-off: partition of unity and linear reproduction), so a
     law evaluation is a dozen array calls on preallocated buffers
-    (:meth:`ContactLaw.evaluate_packed`).
+    (:meth:`ContactLaw.evaluate_packed`).  The step loop's form adds the trapezoidal works
+    and an "inputs unchanged" check on one packed input and one state vector
+    (:meth:`ContactLaw.evaluate_state`); :func:`structural.kernels.contact_evaluate` is the
+    same in one compiled call, on the structure of ``R`` and ``G`` rather than their
+    products.
 """
 
 from __future__ import annotations

@@ -464,6 +464,9 @@ def modal_step(h, loads, AT, cons, w, w_prev, v, Kw, energies, out, motion):
         motion[0, r] = 0.0
         motion[1, r] = 0.0
     e_kin = e_strain = w_ext = w_damp = dws = dwg = 0.0
+    # the body of cd_step_diag, fused with the load and the motion products so that the
+    # modes are read once; the motion as row-by-row dot products after the step measured
+    # 2.0 us against 1.3 us accumulated column by column here (304 modes, 6 rows)
     for i in range(m):
         fs = 0.0
         for r in range(nr):
