@@ -153,7 +153,7 @@ class Template(Component):
         self._energies = True
         self._publish()
 
-    def select_outputs(self, names: Any) -> None:
+    def select_outputs(self, names: frozenset[str] | None) -> None:
         """Publish the energies and works only when one of them is read (else they read NaN);
         the model's own bookkeeping, and so every other output, is unchanged either way."""
         self._energies = names is None or not frozenset(names).isdisjoint(_ENERGIES)

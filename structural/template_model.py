@@ -688,9 +688,11 @@ class TemplateModel:
 
     def accelerations_into(self, loads: np.ndarray) -> np.ndarray:
         """:meth:`accelerations` written into :attr:`acc` (sleeve DOFs, then accelerometers)
-        and returned; ``loads`` flat (6 n_sleeves,).  One compiled call on the kernel path."""
+        and returned.  One compiled call on the kernel path."""
         integ = self.integ
         if integ._diag_kernel:
+            if type(loads) is not np.ndarray or loads.ndim != 1:
+                loads = np.ascontiguousarray(loads, float).reshape(-1)
             kernels.modal_evaluate(loads, self._AT, self._constants(self._h), integ.v_half, integ.Kw, self._qa, self.acc)
         else:
             np.dot(self._A, self.modal_acceleration(loads), out=self.acc)
