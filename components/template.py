@@ -150,13 +150,15 @@ class Template(Component):
         self.a_sleeve, self.alpha_sleeve = m.acc[:3], m.acc[3:6]
         if spec.accelerometers:
             self.a_accel = m.acc[6:]
-        self._energies = True
+        self._energies = self.model.energies = True
         self._publish()
 
     def select_outputs(self, names: frozenset[str] | None) -> None:
-        """Publish the energies and works only when one of them is read (else they read NaN);
-        the model's own bookkeeping, and so every other output, is unchanged either way."""
+        """Keep the energy and work bookkeeping only when one of those outputs is read; else
+        they read NaN for the whole run.  Every other output and the state are the same to
+        the bit either way (the bookkeeping only reads the motion)."""
         self._energies = names is None or not frozenset(names).isdisjoint(_ENERGIES)
+        self.model.energies = self._energies
         self._publish()
 
     def initialise(self) -> None:

@@ -609,8 +609,7 @@ class TemplateModel:
     def start(self, q0: np.ndarray | None = None) -> None:
         """Start at rest at the modal coordinates ``q0`` (default zero); zero the works."""
         self.integ.reset(q0)
-        self.W_sleeve = 0.0
-        self.W_gravity = 0.0
+        self.W_sleeve = self.W_gravity = 0.0 if self.integ.energies else math.nan
         self._update_motion()
 
     def _update_motion(self) -> None:
@@ -655,9 +654,10 @@ class TemplateModel:
             return
         fs = self._modal_load(loads)
         integ.step(h, fs + self.fg_modal)
-        dq = integ.dw  # (q_{n+1} - q_{n-1}) / 2: a part f_k of the force did the work f_k . dq
-        self.W_sleeve += float(fs @ dq)
-        self.W_gravity += float(self.fg_modal @ dq)
+        if integ.energies:
+            dq = integ.dw  # (q_{n+1} - q_{n-1}) / 2: a part f_k of the force did the work f_k . dq
+            self.W_sleeve += float(fs @ dq)
+            self.W_gravity += float(self.fg_modal @ dq)
         self._h = h
         self._update_motion()
 
@@ -710,18 +710,31 @@ class TemplateModel:
 
     # ------------------------------------------------------------------ energies
     @property
+    def energies(self) -> bool:
+        """Whether the steps keep the energy and work bookkeeping (default True).  Switched
+        off, the energies and works read NaN until the next :meth:`initialise` or
+        :meth:`start` with it on; nothing else changes (the motion is the same to the bit)."""
+        return self.integ.energies
+
+    @energies.setter
+    def energies(self, on: bool) -> None:
+        self.integ.energies = bool(on)
+        if not on:
+            self.W_sleeve = self.W_gravity = math.nan
+
+    @property
     def E_kin(self) -> float:
         """Kinetic energy of the scheme at t_n - h/2 (J)."""
-        return self.integ.E_kin
+        return self.integ.E_kin if self.integ.energies else math.nan
 
     @property
     def E_strain(self) -> float:
         """Strain energy ``1/2 q_{n-1} K q_n`` (J), including the static deflection's."""
-        return self.integ.E_strain
+        return self.integ.E_strain if self.integ.energies else math.nan
 
     @property
     def W_damp(self) -> float:
-        return self.integ.W_damp
+        return self.integ.W_damp if self.integ.energies else math.nan
 
     def energy_residual(self, E_strain0: float) -> float:
         """``E_kin + E_strain - E_strain0 - W_sleeve - W_gravity + W_damp``: zero when energy closes."""

@@ -337,14 +337,16 @@ def test_compiled_component_matches_the_numpy_path(damped_pair) -> None:
     assert np.max(np.abs(a - b) / scale) <= 1e-12
 
 
-def test_unselected_energies_read_nan_and_change_nothing_else(damped_pair) -> None:
-    t = damped_pair[0]
+@pytest.mark.parametrize("path", [0, 1], ids=["compiled", "numpy"])
+def test_unselected_energies_read_nan_and_change_nothing_else(damped_pair, path: int) -> None:
+    t = damped_pair[path]
     _fresh(t)
     every = _drive(t, 60)
-    _fresh(t)
     t.select_outputs(frozenset({"u_sleeve", "a_accel"}))
+    _fresh(t)
     some = _drive(t, 60)
-    assert np.isnan(some[:, -5:]).all()
+    assert np.isnan(some[:, -5:]).all() and not np.isnan(some[:, :-5]).any()
     np.testing.assert_array_equal(some[:, :-5], every[:, :-5])
-    t.select_outputs(None)  # all again: the bookkeeping never stopped
-    assert t.get("W_damp") == t.model.W_damp > 0
+    t.select_outputs(None)  # all again, from the next start on
+    _fresh(t)
+    np.testing.assert_array_equal(_drive(t, 60), every)
