@@ -39,6 +39,7 @@ __all__ = ["Template"]
 
 _ACC = ("F_sleeve", "M_sleeve")
 _ENERGIES = frozenset({"E_kin", "E_strain", "W_sleeve", "W_gravity", "W_damp"})
+_ACCELERATIONS = frozenset({"a_sleeve", "alpha_sleeve", "a_accel"})
 
 
 def _spec(path: str) -> Any:
@@ -151,14 +152,21 @@ class Template(Component):
         if spec.accelerometers:
             self.a_accel = m.acc[6:]
         self._energies = self.model.energies = True
+        self._accelerations = True
         self._publish()
 
     def select_outputs(self, names: frozenset[str] | None) -> None:
-        """Keep the energy and work bookkeeping only when one of those outputs is read; else
-        they read NaN for the whole run.  Every other output and the state are the same to
-        the bit either way (the bookkeeping only reads the motion)."""
-        self._energies = names is None or not frozenset(names).isdisjoint(_ENERGIES)
+        """Keep the energy and work bookkeeping only when one of those outputs is read, and
+        evaluate the accelerations only when one of theirs is; the others read NaN for the
+        whole run.  Every other output and the state are the same to the bit either way
+        (neither feeds back into the motion)."""
+        chosen = None if names is None else frozenset(names)
+        self._energies = chosen is None or not chosen.isdisjoint(_ENERGIES)
+        self._accelerations = chosen is None or not chosen.isdisjoint(_ACCELERATIONS)
         self.model.energies = self._energies
+        if not self._accelerations:
+            self.model.acc[...] = math.nan
+            self.a_accel[...] = math.nan
         self._publish()
 
     def initialise(self) -> None:
@@ -181,7 +189,8 @@ class Template(Component):
         return self.model.max_step()
 
     def evaluate(self) -> None:
-        self.model.accelerations_into(self._loads)
+        if self._accelerations:
+            self.model.accelerations_into(self._loads)
 
     def do_step(self, t: float, h: float) -> None:
         self.model.step(h, self._loads)

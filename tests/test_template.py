@@ -347,6 +347,12 @@ def test_unselected_energies_read_nan_and_change_nothing_else(damped_pair, path:
     some = _drive(t, 60)
     assert np.isnan(some[:, -5:]).all() and not np.isnan(some[:, :-5]).any()
     np.testing.assert_array_equal(some[:, :-5], every[:, :-5])
+    t.select_outputs(frozenset({"v_sleeve", "W_damp"}))  # no acceleration read
+    _fresh(t)
+    few = _drive(t, 60)
+    acc = slice(12, 21)  # a_sleeve, alpha_sleeve, a_accel
+    assert np.isnan(few[:, acc]).all()
+    np.testing.assert_array_equal(np.delete(few, np.r_[acc], axis=1), np.delete(every, np.r_[acc], axis=1))
     t.select_outputs(None)  # all again, from the next start on
     _fresh(t)
     np.testing.assert_array_equal(_drive(t, 60), every)
