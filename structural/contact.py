@@ -51,7 +51,11 @@ Packed form (the step loop's)
     ``r = R y`` and all forces ``p = [q_x, q_y, q_z, F, M] = G f`` one more, with ``G`` the
     rows above (``R^T`` to round-off: partition of unity and linear reproduction), so a
     law evaluation is a dozen array calls on preallocated buffers
-    (:meth:`ContactLaw.evaluate_packed`).
+    (:meth:`ContactLaw.evaluate_packed`).  The step loop's form adds the trapezoidal works
+    and an "inputs unchanged" check on one packed input and one state vector
+    (:meth:`ContactLaw.evaluate_state`); :func:`structural.kernels.contact_evaluate` is the
+    same in one compiled call, on the structure of ``R`` and ``G`` rather than their
+    products.
 """
 
 from __future__ import annotations
@@ -239,6 +243,61 @@ class ContactLaw:
         np.greater(pen, 0.0, out=buf.active)
         return 0.5 * float(buf.f_n @ pen)
 
+    # ------------------------------------------------------------ the step loop's form
+    def kernel_constants(self, r0: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """``C`` and ``par`` of :func:`structural.kernels.contact_evaluate` for this law and
+        the reference relative displacement ``r0`` (2S, or None)."""
+        n, spec = self.depths.size, self.spec
+        C = np.zeros((n + 6, n))
+        C[:n] = self.B
+        C[n] = self.k_seg
+        C[n + 1] = self.centroids
+        C[n + 2] = self.B.sum(axis=1)
+        C[n + 3] = self.B @ self.depths
+        if r0 is not None:
+            C[n + 4], C[n + 5] = np.asarray(r0, float).reshape(2, n)
+        par = np.array([float(self.radial), spec.clearance, *self.normal, spec.friction, spec.friction_velocity])
+        return C, par
+
+    def evaluate_state(self, x: np.ndarray, C: np.ndarray, par: np.ndarray, st: np.ndarray) -> int:
+        """:func:`structural.kernels.contact_evaluate` on the numpy path (:meth:`evaluate_packed`
+        writing into views of ``st``, and two dot products; ``C`` supplies ``r0``, ``par`` is
+        implied by the law): the reference the compiled kernel is tested against, and the path
+        without numba."""
+        v = self._bound(st, C)
+        s = v.s
+        if s[6] != 0.0 and np.array_equal(x[:v.m], v.key):
+            return 0
+        v.x[...] = x
+        s[0] = self.evaluate_packed(v.y, v.v_z, v.v_s, v.buf, v.r0)
+        p, n3 = v.buf.p, v.n3
+        s[1] = math.hypot(p[n3], p[n3 + 1])
+        W_p, W_s = s[4], s[5]
+        if s[7] != 0.0:
+            dp, dy = v.buf.dp, v.buf.dy
+            np.add(v.p_a, p, out=dp)
+            np.subtract(v.y, v.y_a, out=dy)
+            W_p += 0.5 * float(dp[:n3] @ dy[:n3])
+            W_s += 0.5 * float(dp[n3:] @ dy[n3:])
+        s[2], s[3], s[6] = W_p, W_s, 1.0
+        return 1
+
+    def step_state(self, x: np.ndarray, C: np.ndarray, par: np.ndarray, st: np.ndarray) -> int:
+        """:func:`structural.kernels.contact_step` on the numpy path."""
+        r = self.evaluate_state(x, C, par, st)
+        v = self._bound(st, C)
+        v.y_a[...] = v.y
+        v.p_a[...] = v.buf.p
+        s = v.s
+        s[4], s[5], s[7] = s[2], s[3], 1.0
+        return r
+
+    def _bound(self, st: np.ndarray, C: np.ndarray) -> "_StateViews":
+        v = getattr(self, "_views", None)
+        if v is None or v.st is not st or v.C is not C:
+            v = self._views = _StateViews(self, st, C)
+        return v
+
     def evaluate(
         self,
         u_x: np.ndarray,
@@ -291,3 +350,24 @@ class ContactBuffers:
     def __setstate__(self, state: dict) -> None:
         self.__dict__.update(state)
         self._views()
+
+
+class _StateViews:
+    """Named views of a state vector of :func:`structural.kernels.contact_layout` for the
+    numpy path, with a :class:`ContactBuffers` whose outputs are views of it (no copies)."""
+
+    def __init__(self, law: ContactLaw, st: np.ndarray, C: np.ndarray):
+        from .kernels import contact_layout
+
+        n = law.depths.size
+        N, L = 3 * n + 6, contact_layout(n)
+        self.st, self.C, self.n3 = st, C, 3 * n
+        self.m = L["x"].stop if law.spec.friction > 0.0 else N  # the inputs the law reads
+        self.x, self.key = st[L["x"]], st[:self.m]
+        self.y, self.v_z, self.v_s = st[:N], st[N:N + n], st[N + n:L["x"].stop]
+        self.y_a, self.p_a, self.s = st[L["y_a"]], st[L["p_a"]], st[L["s"]]
+        buf = self.buf = law.buffers()
+        buf.p, buf.f_n, buf.active = st[L["p"]], st[L["f_n"]], st[L["active"]]
+        buf._views()
+        r0 = C[n + 4:n + 6].reshape(-1)
+        self.r0 = r0.copy() if np.any(r0) else None

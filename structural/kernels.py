@@ -559,36 +559,77 @@ def cd_step_diag(h, f, w, w_prev, v, Kw, k, inv, c, mass, energies, out):
     return 0.5 * e_kin, 0.5 * e_strain, w_ext, h * w_damp
 
 
+__all__ += ["modal_evaluate"]
+
+
 @_jit
-def modal_step(h, loads, G, f_g, w, w_prev, v, Kw, k, inv, c, mass, energies, out, f, f_s, motion):
-    """The template's step in one call: modal sleeve force ``f_s = G^T loads``, total modal
-    force ``f = f_s + f_g``, :func:`cd_step_diag`, the works of ``f_s`` and ``f_g``, and the
-    boundary motion at t_n+1 into ``motion`` (2, nr): ``G w_{n+1}`` and ``G`` times the
-    velocity estimate ``(3 v_{n+1/2} - v_{n-1/2}) / 2``.
-    Returns the four energies of :func:`cd_step_diag` and the two works' increments."""
-    nr, m = G.shape
+def modal_evaluate(loads, AT, cons, v, Kw, qa, acc):
+    """The template's accelerations at t_n in one call: ``qa = inv (G^T loads + f_g - K w -
+    c v)`` (the increment :func:`modal_step` takes) and ``acc = A qa`` (the sleeve DOFs'
+    accelerations, then the accelerometers'), in one pass over the modes.  ``AT`` (m, R) is
+    ``A^T`` for the rows ``A = [G; C_acc]`` (``G`` the first ``loads.size``), ``cons`` = (k,
+    inv, c, mass, f_g) of the step size (rows)."""
+    m, R = AT.shape
+    nr = loads.shape[0]
+    inv, c, f_g = cons[1], cons[2], cons[4]
+    for r in range(R):
+        acc[r] = 0.0
     for i in range(m):
-        s = 0.0
+        fs = 0.0
         for r in range(nr):
-            s += G[r, i] * loads[r]
-        f_s[i] = s
-        f[i] = s + f_g[i]
-    e = cd_step_diag(h, f, w, w_prev, v, Kw, k, inv, c, mass, energies, out)
+            fs += AT[i, r] * loads[r]
+        a = inv[i] * ((fs + f_g[i]) - Kw[i] - c[i] * v[i])
+        qa[i] = a
+        for r in range(R):
+            acc[r] += AT[i, r] * a
+
+
+@_jit
+def modal_step(h, loads, AT, cons, w, w_prev, v, Kw, energies, out, motion):
+    """The template's step in one call and one pass over the modes: modal sleeve force
+    ``f_s = G^T loads``, total modal force ``f = f_s + f_g``, the step of :func:`cd_step_diag`
+    (``out`` rows w_new, v_new, K w_new, dw), the works of ``f_s`` and ``f_g``, and the
+    boundary motion at t_n+1 into ``motion`` (2, nr): ``G w_{n+1}`` and ``G`` times the
+    velocity estimate ``(3 v_{n+1/2} - v_{n-1/2}) / 2``.  ``AT`` and ``cons`` as in
+    :func:`modal_evaluate` (few arguments: a call costs per argument).  Returns the four
+    energies of :func:`cd_step_diag` and the two works' increments."""
+    m = AT.shape[0]
+    nr = loads.shape[0]
+    k, inv, c, mass, f_g = cons[0], cons[1], cons[2], cons[3], cons[4]
     for r in range(nr):
-        su = 0.0
-        sv = 0.0
-        for i in range(m):
-            su += G[r, i] * out[0, i]
-            sv += G[r, i] * (1.5 * out[1, i] - 0.5 * v[i])
-        motion[0, r] = su
-        motion[1, r] = sv
-    dws = dwg = 0.0
-    if energies:
-        dq = out[3]
-        for i in range(m):
-            dws += f_s[i] * dq[i]
-            dwg += f_g[i] * dq[i]
-    return e[0], e[1], e[2], e[3], dws, dwg
+        motion[0, r] = 0.0
+        motion[1, r] = 0.0
+    e_kin = e_strain = w_ext = w_damp = dws = dwg = 0.0
+    # the body of cd_step_diag, fused with the load and the motion products so that the
+    # modes are read once; the motion as row-by-row dot products after the step measured
+    # 2.0 us against 1.3 us accumulated column by column here (304 modes, 6 rows)
+    for i in range(m):
+        fs = 0.0
+        for r in range(nr):
+            fs += AT[i, r] * loads[r]
+        f = fs + f_g[i]
+        vi = v[i]
+        vn = vi + h * (inv[i] * (f - Kw[i] - c[i] * vi))
+        wn = w[i] + h * vn
+        kwn = k[i] * wn
+        out[0, i] = wn
+        out[1, i] = vn
+        out[2, i] = kwn
+        if energies:
+            d = 0.5 * (wn - w_prev[i])
+            out[3, i] = d
+            w_ext += f * d
+            dws += fs * d
+            dwg += f_g[i] * d
+            vb = 0.5 * (vn + vi)
+            w_damp += c[i] * vb * vb
+            e_kin += mass[i] * vn * vn
+            e_strain += w[i] * kwn
+        ve = 1.5 * vn - 0.5 * vi
+        for r in range(nr):
+            motion[0, r] += AT[i, r] * wn
+            motion[1, r] += AT[i, r] * ve
+    return 0.5 * e_kin, 0.5 * e_strain, w_ext, h * w_damp, dws, dwg
 
 
 @_jit
@@ -603,3 +644,176 @@ def dot(x, y):
 def compiled() -> bool:
     """True when the kernels run compiled (numba installed and not disabled)."""
     return NUMBA
+
+
+# --------------------------------------------------------------------------- contact
+__all__ += ["contact_layout", "contact_evaluate", "contact_shift", "contact_step"]
+
+
+def contact_layout(n: int) -> dict[str, slice]:
+    """Where :func:`contact_evaluate` keeps things in its one state vector, for ``n`` pile
+    nodes (as many segments): ``x`` the packed inputs of the last evaluation
+    ``[u_x, u_y, w, u_s (3), rot_s (3), v_z, v_s (3)]`` (its first ``3n + 6`` are the
+    displacements ``y`` of :meth:`structural.contact.ContactLaw.evaluate_packed`), ``y_a``
+    and ``p_a`` the displacements and forces at the point the last step started from,
+    ``p = [q_x, q_y, q_z, F (3), M (3)]``, ``f_n``, ``active`` and ``s`` = (E_spring,
+    F_interaction, W_pile, W_sleeve, W_pile at a, W_sleeve at a, evaluated, have a)."""
+    N, X = 3 * n + 6, 4 * n + 9
+    cuts = {"x": X, "y_a": N, "p_a": N, "p": N, "f_n": n, "active": n, "s": 8}
+    out, k = {}, 0
+    for name, size in cuts.items():
+        out[name] = slice(k, k + size)
+        k += size
+    out["size"] = slice(0, k)
+    return out
+
+
+@_jit
+def contact_evaluate(x, C, par, st):
+    """The contact law (:meth:`structural.contact.ContactLaw.evaluate_packed`) and the
+    trapezoidal works in one call, on the packed inputs ``x`` into the state vector ``st``
+    (:func:`contact_layout`).  ``C`` (n + 6, n): rows 0..n-1 the segment means ``B[s, i]``,
+    then ``k_s``, the centroids ``d_s``, ``sum_i B_si``, ``sum_i B_si d_i`` and the reference
+    relative displacement ``r0`` (x, y); ``par`` = (radial, clearance, n_x, n_y, mu, v_reg).
+    Returns 0 and changes nothing when the inputs the law reads equal those of the last
+    evaluation, else 1.  Works: ``W = W_a + 1/2 (p_a + p) . (y - y_a)`` split at the
+    pile's ``3n`` entries, from the point ``a`` of :func:`contact_shift` (none before the first)."""
+    n = C.shape[1]
+    N = 3 * n + 6
+    X = N + n + 3
+    o_ya = X
+    o_pa = o_ya + N
+    o_p = o_pa + N
+    o_fn = o_p + N
+    o_ac = o_fn + n
+    o_s = o_ac + n
+    radial = par[0] != 0.0
+    g = par[1]
+    mu = par[4]
+    # the inputs the law reads: velocities only with friction
+    m = X if mu > 0.0 else N
+    if st[o_s + 6] != 0.0:
+        same = True
+        for k in range(m):
+            if x[k] != st[k]:
+                same = False
+                break
+        if same:
+            return 0
+    for k in range(X):
+        st[k] = x[k]
+    ux0 = x[3 * n]
+    uy0 = x[3 * n + 1]
+    rx0 = x[3 * n + 3]
+    ry0 = x[3 * n + 4]
+    kseg = C[n]
+    cen = C[n + 1]
+    ones = C[n + 2]
+    bd = C[n + 3]
+    r0x = C[n + 4]
+    r0y = C[n + 5]
+    for i in range(N):
+        st[o_p + i] = 0.0
+    e = 0.0
+    Fx = Fy = Mx = My = 0.0
+    for s in range(n):
+        bx = 0.0
+        by = 0.0
+        for i in range(n):
+            bx += C[s, i] * x[i]
+            by += C[s, i] * x[n + i]
+        r_x = bx - (ux0 + ry0 * cen[s]) - r0x[s]
+        r_y = by - (uy0 - rx0 * cen[s]) - r0y[s]
+        k = kseg[s]
+        if radial:
+            rho = np.hypot(r_x, r_y)
+            if g == 0.0:
+                pen = rho
+                f_x = -k * r_x
+                f_y = -k * r_y
+            else:
+                pen = rho - g
+                if pen < 0.0:
+                    pen = 0.0
+                sc = pen / rho if rho > 0.0 else 0.0
+                f_x = r_x * (-k * sc)
+                f_y = r_y * (-k * sc)
+        else:
+            pen = par[2] * r_x + par[3] * r_y - g
+            if pen < 0.0:
+                pen = 0.0
+            kp = -k * pen
+            f_x = kp * par[2]
+            f_y = kp * par[3]
+        fn = k * pen
+        st[o_fn + s] = fn
+        st[o_ac + s] = 1.0 if pen > 0.0 else 0.0
+        e += fn * pen
+        for i in range(n):
+            st[o_p + i] += C[s, i] * f_x
+            st[o_p + n + i] += C[s, i] * f_y
+        Fx -= ones[s] * f_x
+        Fy -= ones[s] * f_y
+        Mx += bd[s] * f_y
+        My -= bd[s] * f_x
+    Fz = 0.0
+    if mu > 0.0:
+        vr = par[5]
+        vs = x[N + n + 2]
+        for s in range(n):
+            v = 0.0
+            for i in range(n):
+                v += C[s, i] * x[N + i]
+            f_z = -mu * st[o_fn + s] * np.tanh((v - vs) / vr)
+            for i in range(n):
+                st[o_p + 2 * n + i] += C[s, i] * f_z
+        for i in range(n):
+            Fz -= st[o_p + 2 * n + i]
+    st[o_p + 3 * n] = Fx
+    st[o_p + 3 * n + 1] = Fy
+    st[o_p + 3 * n + 2] = Fz
+    st[o_p + 3 * n + 3] = Mx
+    st[o_p + 3 * n + 4] = My
+    st[o_s] = 0.5 * e
+    st[o_s + 1] = np.hypot(Fx, Fy)
+    W_p = st[o_s + 4]
+    W_s = st[o_s + 5]
+    if st[o_s + 7] != 0.0:
+        sp_ = 0.0
+        for k in range(3 * n):
+            sp_ += (st[o_pa + k] + st[o_p + k]) * (x[k] - st[o_ya + k])
+        ss = 0.0
+        for k in range(3 * n, N):
+            ss += (st[o_pa + k] + st[o_p + k]) * (x[k] - st[o_ya + k])
+        W_p += 0.5 * sp_
+        W_s += 0.5 * ss
+    st[o_s + 2] = W_p
+    st[o_s + 3] = W_s
+    st[o_s + 6] = 1.0
+    return 1
+
+
+@_jit
+def contact_shift(st, n):
+    """Make the last evaluation the point the next step starts from (``y_a, p_a, W_a``)."""
+    N = 3 * n + 6
+    X = N + n + 3
+    o_ya = X
+    o_pa = o_ya + N
+    o_p = o_pa + N
+    o_s = o_p + N + 2 * n
+    for k in range(N):
+        st[o_ya + k] = st[k]
+        st[o_pa + k] = st[o_p + k]
+    st[o_s + 4] = st[o_s + 2]
+    st[o_s + 5] = st[o_s + 3]
+    st[o_s + 7] = 1.0
+
+
+@_jit
+def contact_step(x, C, par, st):
+    """:func:`contact_evaluate` (if the inputs changed) then :func:`contact_shift`: a contact
+    component's ``do_step`` in one call.  Returns what :func:`contact_evaluate` returned."""
+    r = contact_evaluate(x, C, par, st)
+    contact_shift(st, C.shape[1])
+    return r
