@@ -128,6 +128,7 @@ class Hammer(Component):
     # numerics
     dz: float = parameter(0.25, unit="m", description="target node spacing of ram and casing", validator=_node_spacing)
     substeps: int = parameter(1, description="internal leapfrog steps per macro step", validator=_whole_positive)
+    event_substeps: int = parameter(16, description="leapfrog steps a macro step is retaken in when the casing-anvil or ram-anvil spring opens or closes within it (1: never retaken; with substeps = 1 only)", validator=_whole_positive)
     second_impact: bool = parameter(False, description="let the ram bounce freely after it left the anvil")
     rigid_ram: bool = parameter(False, description="ram as one rigid mass (verification)")
 
@@ -172,6 +173,7 @@ class Hammer(Component):
             azimuth=self.azimuth,
             dz=self.dz,
             substeps=int(self.substeps),
+            event_substeps=int(self.event_substeps),
             second_impact=bool(self.second_impact),
             rigid_ram=bool(self.rigid_ram),
             anvil_height=self.anvil_height,
@@ -198,6 +200,16 @@ class Hammer(Component):
         except SpecError as exc:
             raise ParameterError(str(exc)) from exc
         self._publish_state()
+        self.evaluate()
+
+    #: the outputs that need the energy and work bookkeeping
+    ENERGY_OUTPUTS = frozenset({"E_ram_kin", "E_kin", "E_strain", "E_pot", "W_follower"})
+
+    def select_outputs(self, names: frozenset[str] | None) -> None:
+        """Compute the energy and work outputs (:attr:`ENERGY_OUTPUTS`) only if one of them is
+        read (``names``: the output ports the run reads; None: all).  Unread, they are NaN for
+        the whole run; the state and every other output are the same to the bit."""
+        self._model.monitor = names is None or not self.ENERGY_OUTPUTS.isdisjoint(names)
         self.evaluate()
 
     def initialise(self) -> None:

@@ -88,6 +88,7 @@ class HammerSpec:
     azimuth: float
     dz: float
     substeps: int = 1
+    event_substeps: int = 16
     second_impact: bool = False
     rigid_ram: bool = False
     anvil_height: float = 0.2
@@ -243,6 +244,9 @@ class HammerModel:
         self._flags = np.zeros(5, np.int64)
         self._flags[3] = s.second_impact
         self._flags_spare = self._flags.copy()
+        #: compute the energy and work outputs in :meth:`evaluate` (False: they read NaN; the
+        #: state and every other output are unchanged)
+        self.monitor = True
         self._pending: tuple[Any, ...] | None = None
         self._h_next: float | None = None  # the step size step() was last called with
         self._hp = np.array([nR, self.iR, self.iS, self.iA, s.k_A, s.k_H, self.m_ram], float)
@@ -280,6 +284,7 @@ class HammerModel:
         self._flags[4] = 0  # no step taken
         self.W = 0.0
         self.F_prev: float | None = None  # contact forces and follower top of the last step
+        self.F_store = 0.0  # the anvil-follower force in the spring's staggered energy (F_prev but after a retake)
         self.P_prev = (0.0, 0.0)
         self.wh_prev = 0.0
         self.wh_prev2 = 0.0  # the follower top one step before that
@@ -299,11 +304,11 @@ class HammerModel:
     def get_state(self) -> dict[str, Any]:
         return {"integrator": self.integrator.get_state(), "ram_made": self.ram_made,
                 "ram_released": self.ram_released, "blow_over": self.blow_over, "W": self.W,
-                "F_prev": self.F_prev, "P_prev": self.P_prev, "wh_prev": self.wh_prev, "wh_prev2": self.wh_prev2}
+                "F_prev": self.F_prev, "F_store": self.F_store, "P_prev": self.P_prev, "wh_prev": self.wh_prev, "wh_prev2": self.wh_prev2}
 
     def set_state(self, st: dict[str, Any]) -> None:
         self.integrator.set_state(st["integrator"])
-        for k in ("ram_made", "ram_released", "blow_over", "W", "F_prev", "P_prev", "wh_prev", "wh_prev2"):
+        for k in ("ram_made", "ram_released", "blow_over", "W", "F_prev", "F_store", "P_prev", "wh_prev", "wh_prev2"):
             setattr(self, k, st[k])
         self._flags[4] = self.integrator.steps > 0
         self._cache = None
@@ -400,9 +405,11 @@ class HammerModel:
             a = integ.acceleration(loads)
             v = integ.velocity(a=a)  # v_{n-1/2} + h/2 a_n
             v_k = v if integ.steps == 0 else integ.v_half  # the kinetic energy's velocity
-            e_ram, e_kin = 0.5 * float(v[:nR] @ (self.M[:nR, :nR] @ v[:nR])), 0.5 * float(v_k @ (self.M @ v_k))
-            p_ram, wkw = float(self.m_row @ v[:nR]), float(integ.w_prev @ integ.Kw)
-            fgw = 0.5 * (float(self.f_g @ w) + float(self.f_g @ integ.w_prev))
+            p_ram = float(self.m_row @ v[:nR])
+            if self.monitor:
+                e_ram, e_kin = 0.5 * float(v[:nR] @ (self.M[:nR, :nR] @ v[:nR])), 0.5 * float(v_k @ (self.M @ v_k))
+                wkw = float(integ.w_prev @ integ.Kw)
+                fgw = 0.5 * (float(self.f_g @ w) + float(self.f_g @ integ.w_prev))
         # step() reuses these while state and w_head are unchanged (same arithmetic)
         self._cache = (integ.steps, w_head, contacts, loads, a)
         self.F_head = f
@@ -411,11 +418,14 @@ class HammerModel:
         self.Q_x = q * self._cos_az
         self.Q_y = q * self._sin_az
         self.contact_af = f > 0.0
+        self.v_ram = p_ram / self.m_ram
+        if not self.monitor:  # energy and work bookkeeping not asked for: NaN, never stale
+            self.E_ram_kin = self.E_kin = self.E_strain = self.E_pot = self.W_follower = math.nan
+            return
         self.E_ram_kin = e_ram
         self.E_kin = e_kin
-        self.v_ram = p_ram / self.m_ram
         # the springs' staggered energies P_{n-1} P_n / 2k (at t0: the physical P_0^2 / 2k)
-        f_p, (pra_p, psh_p) = (f, (p_ra, p_sh)) if self.F_prev is None else (self.F_prev, self.P_prev)
+        f_p, (pra_p, psh_p) = (f, (p_ra, p_sh)) if self.F_prev is None else (self.F_store, self.P_prev)
         self.E_strain = 0.5 * wkw + 0.5 * (pra_p * p_ra / s.k_A + f_p * f / s.k_A + psh_p * p_sh / s.k_H)
         self.E_pot = self.E_pot0 - fgw
         self.W_follower = self._work_to(w_head)
@@ -468,6 +478,18 @@ class HammerModel:
                 f"k_A = {self.spec.k_A:g} N/m, m_anvil = {self.spec.m_anvil:g} kg; use h <= "
                 f"{self.max_step():.6g} s or more substeps"
             )
+        retake = n_sub == 1 and self.spec.event_substeps > 1
+        mark = self._mark() if retake else None
+        self._step_once(h, dl, w_head, v_head)
+        if retake:
+            fast = self._internal_event(mark)
+            if fast[0] or fast[1]:
+                self._restore(mark)
+                self._retake(h, w_head, v_head, self.spec.event_substeps, fast)
+
+    def _step_once(self, h: float, dl: float, w_head: float, v_head: float) -> None:
+        """The macro step as ``spec.substeps`` leapfrog steps of ``dl`` (compiled or numpy)."""
+        n_sub = self.spec.substeps
         integ = self.integrator
         c = self._cache
         if integ.kernel and n_sub == 1:
@@ -496,6 +518,98 @@ class HammerModel:
             integ.step(dl, loads, integ.acceleration(loads))
             self.P_prev = (p_ra, p_sh)  # the springs' energies follow the last internal step
 
+    # ------------------------------------------------------------------ contact events
+    _MARK = ("w", "w_prev", "v_half", "v_half_prev", "v0", "Kw", "h_last", "steps")
+
+    def _mark(self) -> tuple[Any, ...]:
+        """References to the state at t_n (the integrator rebinds its arrays, never mutates
+        them) for :meth:`_restore`."""
+        integ = self.integrator
+        return (tuple(getattr(integ, k) for k in self._MARK), self._flags.copy(),
+                (self.W, self.F_prev, self.F_store, self.P_prev, self.wh_prev, self.wh_prev2))
+
+    def _restore(self, mark: tuple[Any, ...]) -> None:
+        integ = self.integrator
+        for k, v in zip(self._MARK, mark[0]):
+            setattr(integ, k, v)
+        self._flags[:] = mark[1]
+        self.W, self.F_prev, self.F_store, self.P_prev, self.wh_prev, self.wh_prev2 = mark[2]
+        self._cache = None
+        self._pending = None
+
+    def _internal_event(self, mark: tuple[Any, ...]) -> tuple[bool, bool]:
+        """Whether the ram-anvil (before the release) and the casing-anvil spring opened or
+        closed strictly within t_n (``mark``) -> t_n+1 (the current state): a gap exactly
+        zero at t_n (the ram touching the anvil at t0) leaves no error to resolve."""
+        w0, w1 = mark[0][0], self.integrator.w
+        iR, iS, iA = self.iR, self.iS, self.iA
+        return (not mark[1][1] and (w0[iR] - w0[iA]) * (w1[iR] - w1[iA]) < 0.0,
+                (w0[iS] - w0[iA]) * (w1[iS] - w1[iA]) < 0.0)
+
+    def _retake(self, h: float, w_head: float, v_head: float, m: int, fast: tuple[bool, bool]) -> None:
+        """The macro step t_n -> t_n + h again, the springs that opened or closed within it
+        (``fast`` = (ram-anvil, casing-anvil)) resolved by ``m`` substeps of ``dl = h/m``
+        (docs/physics.md, "Contact events").
+
+        Multiple time stepping (impulse / r-RESPA form of the leapfrog): the slow forces
+        (rods, gravity, a spring that keeps its state, and the anvil-follower force held at
+        F_head(t_n), the force the pile receives for this step, so impulse and work across
+        the interface stay what both sides book) kick once at t_n with weight ``h`` as in
+        every other step; the fast springs kick at every substep point, with weight
+        ``(h + dl)/2`` at t_n and t_n+1 (where they meet the plain steps on either side) and
+        ``dl`` in between; the drifts are ``dl``.  With the fast springs idle this is exactly
+        the plain step.  The state at t_n+1 is left on the macro grid: the spring kick of
+        weight ``h`` that the next plain step gives at t_n+1 is pre-compensated by
+        ``-(h - dl)/2`` and the staggered energy's previous point is
+        ``w_n* = w_{n+1} - h v_{n+1/2}``, so the next step telescopes exactly (the springs'
+        staggered energies take their linear forces at ``w_n*``).
+        """
+        integ = self.integrator
+        s = self.spec
+        dl = h / m
+        steps = integ.steps
+        fra, fsh = fast
+        p_ra, p_sh, f, d_ra, d_af = self._contacts(w_head)
+        self._book(w_head, p_ra, p_sh, f)
+        self._update_flags(d_ra, d_af)  # the first blow ends on F_head(t_n) only (held over the step)
+        a_slow = integ.acceleration(self._loads(0.0 if fra else p_ra, 0.0 if fsh else p_sh, f))
+        first = integ.v0 is not None
+        v = (integ.v0 + (0.5 * h) * a_slow) if first else (integ.v_half + h * a_slow)
+        v = v + (0.5 * (dl if first else h + dl)) * self._fast(p_ra if fra else 0.0, p_sh if fsh else 0.0)
+        integ.v0 = None
+        w = integ.w
+        for j in range(1, m + 1):
+            w = w + dl * v
+            integ.w, integ.v_half = w, v
+            p_ra, p_sh, _, d_ra, _ = self._contacts(w_head + (j * dl) * v_head)
+            a_fast = self._fast(p_ra if fra else 0.0, p_sh if fsh else 0.0)
+            if j < m:
+                self._update_flags(d_ra, 1.0)
+                v = v + dl * a_fast
+        v = v - (0.5 * (h - dl)) * a_fast
+        w_star = w - h * v
+        integ.w_prev, integ.w, integ.Kw = w_star, w, self.K @ w
+        integ.v_half_prev, integ.v_half, integ.h_last, integ.steps = v, v, h, steps + 1
+        # the springs' staggered energies P* P_{n+1} / 2k with the linear force at w_n*
+        # (unclipped: the next step then changes them by exactly P_{n+1} (d_{n+2} - d*) / 2
+        # while a spring stays closed; an open spring at t_n+1 stores nothing either way)
+        w_a = w_star[self.iA]
+        self.P_prev = (0.0 if self.ram_released else s.k_A * (w_star[self.iR] - w_a), s.k_H * (w_star[self.iS] - w_a))
+        self.F_store = s.k_A * (w_a - w_head)
+
+    def _fast(self, p_ra: float, p_sh: float) -> np.ndarray:
+        """``M^-1`` times the loads of the ram-anvil and casing-anvil springs alone."""
+        r = np.zeros(self.n)
+        r[self.iR] -= p_ra
+        r[self.iS] -= p_sh
+        r[self.iA] += p_ra + p_sh
+        integ = self.integrator
+        if integ.kernel:
+            out = np.empty(self.n)
+            kernels.band_solve(integ.kernel_constants(0.0), r, out)
+            return out
+        return integ.solver(0.0).solve(r)
+
     def _work_to(self, w_head: float) -> float:
         """W_follower at t_n: the centred work of F_head up to the last step,
         ``sum_k F_k (w_head,k+1 - w_head,k-1) / 2`` (the pile's own booking)."""
@@ -508,6 +622,7 @@ class HammerModel:
         self.W = self._work_to(w_head)
         self.wh_prev2 = w_head if self.F_prev is None else self.wh_prev
         self.F_prev = f
+        self.F_store = f
         self.P_prev = (p_ra, p_sh)
         self.wh_prev = w_head
 
