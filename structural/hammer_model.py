@@ -282,6 +282,8 @@ class HammerModel:
         self.ram_released = False
         self.blow_over = False
         self._flags[4] = 0  # no step taken
+        #: macro steps retaken for a contact event since initialise (a diagnostic, not state)
+        self.retakes = 0
         self.W = 0.0
         self.F_prev: float | None = None  # contact forces and follower top of the last step
         self.F_store = 0.0  # the anvil-follower force in the spring's staggered energy (F_prev but after a retake)
@@ -569,6 +571,7 @@ class HammerModel:
         dl = h / m
         steps = integ.steps
         fra, fsh = fast
+        self.retakes += 1
         p_ra, p_sh, f, d_ra, d_af = self._contacts(w_head)
         self._book(w_head, p_ra, p_sh, f)
         self._update_flags(d_ra, d_af)  # the first blow ends on F_head(t_n) only (held over the step)

@@ -152,7 +152,8 @@ def test_energy_closes_without_damping(undamped):
     assert np.max(np.abs(r["pile.W_damp_lateral"])) == 0.0 and np.max(np.abs(r["template.W_damp"])) == 0.0
     bal = B.energy_closure(r)
     mism = B.interface_mismatch(r)
-    assert np.max(np.abs(bal - bal[0])) / E0 < 1e-4  # measured 3.1e-5
+    # measured 8.8e-6 (3.1e-5 before the hammer retook its internal contact events in substeps)
+    assert np.max(np.abs(bal - bal[0])) / E0 < 3e-5
     assert np.max(np.abs(mism["hammer-pile (F_head)"])) / E0 < 1e-12
     assert np.max(np.abs(mism["contact-pile (q_sleeve)"])) / E0 < 1e-6
     assert np.max(np.abs(mism["contact-template (F, M_sleeve)"])) / E0 < 1e-6
@@ -164,11 +165,13 @@ def test_energy_closes_without_damping(undamped):
 
 
 def test_energy_closure_converges_and_meets_0_1_percent(undamped):
-    """The closure error is set by the hammer's contact events during the blow: each leaves
-    ``k/2 d_n d_{n+1}`` (the spring's compressions on either side of the opening), second
-    order in the step but with a factor that depends on where in the step the event falls,
-    so the rate fitted over h = 10, 5, 2.5 us is 1.4 (errors 3.1e-5, 2.0e-5, 4.5e-6 of the
-    blow); 0.1 % is met thirty times over at 10 us."""
+    """The closure error over the blow (to 15-30 ms) is set by the hammer's contact events:
+    the anvil-follower spring's (the interface: each leaves ``k/2 d_n d_{n+1}``, the
+    spring's compressions on either side of the opening, second order in the step with a
+    factor that depends on where in the step the event falls) and the residue of the
+    casing-anvil and ram-anvil events the hammer retakes in substeps; fitted over
+    h = 10, 5, 2.5 us the rate is 2.4 (errors 8.8e-6, 2.3e-6, 3.1e-7 of the blow; in plain
+    steps they were 3.1e-5, 2.0e-5, 4.5e-6, rate 1.4)."""
     def error(r):
         bal = B.energy_closure(r)
         return float(np.max(np.abs(bal - bal[0])) / r["hammer.E_ram_kin"][0])
@@ -179,8 +182,35 @@ def test_energy_closure_converges_and_meets_0_1_percent(undamped):
         errs.append(error(B.build(damping=False).run(0.015, h, record=B.RECORD, progress=False)))
     rate = np.polyfit(np.log(hs), np.log(errs), 1)[0]
     print(f"\nenergy closure {np.array(errs)} of the blow at h = 10, 5, 2.5 us; fitted rate {rate:.2f}")
-    assert 1.2 < rate < 2.5
-    assert max(errs) < 1e-4
+    assert 1.8 < rate < 3.0
+    assert max(errs) < 3e-5
+
+
+def test_energy_closure_over_the_whole_undamped_run():
+    """The default length (1 s) undamped: the casing and the anvil keep chattering on their
+    springs (about 80 casing-anvil and 90 anvil-follower openings or closings).  Measured
+    closure 1.02e-3 of the blow (2.14e-3 in plain steps: the casing-anvil events' share went
+    from about 9e-4 to 1.6e-4); the anvil-follower events, at the hammer-pile interface where
+    both sides must book the same F_head(t_n), leave about 7.6e-4 (docs/physics.md, "Contact
+    events").  The issue's 0.1 % is therefore not met to the letter: this asserts what is
+    (with margin: the chatter's event sequence depends on round-off, and the numpy path,
+    equal to the compiled one to 1e-8 of the blow up to 0.3 s, ends at 1.30e-3) and that
+    the interfaces themselves book alike over the whole second.  About 25 s with numba on a
+    quiet machine (record_every=10), about 135 s on the numpy path."""
+    r = B.build(damping=False).run(1.0, H, record=B.RECORD, record_every=10, progress=False)
+    E0 = float(r["hammer.E_ram_kin"][0])
+    bal = B.energy_closure(r)
+    err = float(np.max(np.abs(bal - bal[0])) / E0)
+    hammer = r["hammer.E_kin"] + r["hammer.E_strain"] + r["hammer.E_pot"] + r["hammer.W_follower"]
+    print(f"\nwhole-run closure {err:.3e} of the blow; hammer's own {np.max(np.abs(hammer - hammer[0])) / E0:.3e}")
+    assert err < 1.5e-3
+    # all of it is the hammer's (its own balance with the work it gives the follower)
+    rest = bal - hammer
+    assert np.max(np.abs(rest - rest[0])) / E0 < 1e-6
+    mism = B.interface_mismatch(r)
+    assert np.max(np.abs(mism["hammer-pile (F_head)"])) / E0 < 1e-12
+    assert np.max(np.abs(mism["contact-pile (q_sleeve)"])) / E0 < 1e-6
+    assert np.max(np.abs(mism["contact-template (F, M_sleeve)"])) / E0 < 1e-6
 
 
 # ----------------------------------------------------------------------------- rigid sleeve twin

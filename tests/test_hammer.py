@@ -13,9 +13,10 @@ import math
 import numpy as np
 import pytest
 
-from components.hammer import ALPHA_MAX_DEG, Hammer, HammerLateral
+from components.hammer import ALPHA_MAX_DEG, Hammer, HammerLateral, HammerModel
 from components.testing_parts import DashpotPile, pile_impedance
 from cosim.errors import ParameterError
+from cosim.ports import Causality
 from cosim.system import System
 from cosim.testing import run_isolated
 
@@ -146,8 +147,10 @@ def test_energy_closure_without_damping(second_impact):
     err = float(np.abs(total - e0).max() / e0)
     print(f"\nenergy closure (second_impact={second_impact}): max |error| = {err:.2e} of E_blow")
     # the discrete energy telescopes with W_follower booked on the follower top's input
-    # sequence; what is left is second order at the contact events (1.0e-6 / 1.1e-6 at 1 us)
-    assert err < 1e-5
+    # sequence; what is left is at the contact events: 1.0e-6 / 1.1e-6 at 1 us in plain
+    # steps, 1.7e-8 / 1.8e-8 with the ram-anvil and casing-anvil events retaken in 16
+    # substeps (test_contact_events_retaken_in_substeps_close_the_energy)
+    assert err < 5e-8
     assert r["hammer.W_follower"][-1] > 0.5 * e0  # most energy went into the pile
 
 
@@ -156,7 +159,7 @@ def test_energy_closure_with_gravity_and_static_start():
     total = r["hammer.E_kin"] + r["hammer.E_strain"] + r["hammer.E_pot"] + r["hammer.W_follower"]
     e0 = r["hammer.E_ram_kin"][0] + r["hammer.E_strain"][0]
     assert r["hammer.E_pot"][0] == 0.0 and r["hammer.W_follower"][0] == 0.0
-    assert float(np.abs(total - e0).max()) < 1e-5 * r["hammer.E_ram_kin"][0]  # measured 1.6e-7
+    assert float(np.abs(total - e0).max()) < 5e-8 * r["hammer.E_ram_kin"][0]  # measured 6.9e-9 (plain steps: 1.6e-7)
 
 
 # ------------------------------------------------------------------------------- 5
@@ -329,6 +332,90 @@ def test_step_is_pure_and_state_roundtrips():
     a.set_state(saved)
     a.do_step(0.0, 2e-6)
     assert np.array_equal(ia.w, after)
+
+
+# ------------------------------------------------------------------------------- contact events
+def test_contact_events_retaken_in_substeps_close_the_energy():
+    """A plain leapfrog step in which a non-tension spring opens or closes leaves
+    ``k/2 d_n d_n+1`` of energy error; retaking it with the spring resolved in substeps
+    (the ram's release, the casing landing on the anvil) leaves the m-independent residue of
+    the multiple-time-stepping split: g = 0, h = 1 us, closure 9.9e-7 of the blow in plain
+    steps, 3.0e-8 / 1.7e-8 / 1.7e-8 with 2 / 4 / 16 substeps."""
+    errs = {}
+    for m in (1, 16):
+        r, ham = blow(dict(g=0.0, event_substeps=m), h=1e-6, stop=12e-3, k_pile=1e9)
+        e0 = r["hammer.E_ram_kin"][0]
+        errs[m] = float(np.abs(r["hammer.E_kin"] + r["hammer.E_strain"] + r["hammer.W_follower"] - e0).max() / e0)
+        assert (ham.model.retakes > 0) == (m > 1)
+    assert errs[1] > 5e-7 and errs[16] < 5e-8 and errs[16] < errs[1] / 20
+
+
+def _scripted_blow(m: HammerModel, steps: int, h: float, stop_at_retake: bool = False) -> list[list[float]]:
+    """Outputs of ``m`` along a scripted follower-top motion (the same for every model)."""
+    names = ("F_head", "E_kin", "E_ram_kin", "E_strain", "E_pot", "v_ram", "W_follower")
+    m.initialise(0.0)
+    hist = []
+    for i in range(steps):
+        w = 0.3 * i * h * (1.0 - math.exp(-i * h / 2e-4))
+        m.evaluate(w)
+        hist.append([getattr(m, n) for n in names] + [m.w_anvil, m.d_ram_anvil, m.d_casing_anvil])
+        if stop_at_retake:
+            saved, before = m.get_state(), m.retakes
+        m.step(h, w, 0.3)
+        if stop_at_retake and m.retakes > before:
+            return saved, (w, i)
+    return hist
+
+
+def test_event_retake_compiled_equals_numpy_and_state_roundtrips():
+    """The retaken steps are the same on the compiled and the numpy path (to 1e-12 of each
+    output's peak), and ``get_state``/``set_state`` around a retaken step are exact."""
+    spec = Hammer(dz=0.5).spec()
+    fast, ref = HammerModel(spec, kernel=True), HammerModel(spec, kernel=False)
+    assert fast.integrator.kernel and not ref.integrator.kernel
+    a, b = np.array(_scripted_blow(fast, 3000, 2e-6)), np.array(_scripted_blow(ref, 3000, 2e-6))
+    assert fast.retakes == ref.retakes >= 2
+    assert np.all(np.max(np.abs(a - b), axis=0) <= 1e-12 * np.max(np.abs(b), axis=0))
+    for m in (fast, ref):
+        saved, (w, i) = _scripted_blow(m, 3000, 2e-6, stop_at_retake=True)
+        after = m.integrator.w.copy(), m.integrator.v_half.copy(), m.get_state()
+        m.set_state(saved)
+        m.evaluate(w)
+        m.step(2e-6, w, 0.3)
+        assert np.array_equal(m.integrator.w, after[0]) and np.array_equal(m.integrator.v_half, after[1])
+        assert m.P_prev == after[2]["P_prev"] and m.F_store == after[2]["F_store"]
+
+
+def test_select_outputs_skips_only_the_energy_outputs():
+    """Hammer.select_outputs: with no energy output read, the energy and work outputs are
+    NaN and every other output and the state are bitwise those of a hammer computing all."""
+    full, lean = Hammer(dz=0.5), Hammer(dz=0.5)
+    for x in (full, lean):
+        x.setup(0.0)
+    full.select_outputs(None)
+    lean.select_outputs(frozenset({"F_head", "w_anvil"}))
+    for x in (full, lean):
+        x.initialise()
+    others = [n for n, p in full.ports.items() if p.causality is Causality.OUTPUT and n not in Hammer.ENERGY_OUTPUTS]
+    h = 2e-6
+    for i in range(3000):
+        for x in (full, lean):
+            x.set("w_head", 0.3 * i * h * (1.0 - math.exp(-i * h / 2e-4)))
+            x.set("v_head", 0.3)
+            x.evaluate()
+        assert [getattr(full, n) for n in others] == [getattr(lean, n) for n in others]
+        assert all(math.isnan(getattr(lean, n)) for n in Hammer.ENERGY_OUTPUTS)
+        for x in (full, lean):
+            x.do_step(i * h, h)
+    assert all(math.isfinite(getattr(full, n)) for n in Hammer.ENERGY_OUTPUTS)
+    assert full.model.retakes == lean.model.retakes > 0
+    sf, sl = full.model.get_state()["integrator"], lean.model.get_state()["integrator"]
+    assert all(np.array_equal(sf[k], sl[k]) for k in ("w", "w_prev", "v_half", "Kw"))
+    one = Hammer(dz=0.5)
+    one.setup(0.0)
+    one.select_outputs(frozenset({"F_head", "E_kin"}))  # one energy output read: all of them computed
+    one.initialise()
+    assert all(math.isfinite(getattr(one, n)) for n in Hammer.ENERGY_OUTPUTS)
 
 
 def test_substeps_agree_with_single_steps():
