@@ -32,6 +32,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from components.hammer import Hammer  # noqa: E402
+from structural.hammer_model import HammerModel  # noqa: E402
 from components.testing_parts import DashpotPile, pile_impedance  # noqa: E402
 from cosim.system import System  # noqa: E402
 from structural import kernels  # noqa: E402
@@ -50,12 +51,8 @@ def component_loop(ham: Hammer, n: int, h: float) -> float:
 
 
 def model_loop(ham: Hammer, n: int, h: float, kernel: bool = True) -> float:
-    ham.setup(0.0)
-    m = ham.model
-    if not kernel:
-        m.integrator._band = None
-        m.integrator.kernel = False
-    ham.initialise()
+    m = HammerModel(ham.spec(), kernel=kernel)
+    m.initialise(0.0)
     t0 = time.perf_counter()
     for i in range(n):
         w = 1.0 * i * h

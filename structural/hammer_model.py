@@ -239,20 +239,34 @@ class HammerModel:
         self.h_stable = stable_step(self.M, K_closed)  # per internal step
 
         self.integrator = CentralDifference(self.M, self.K, None, energies=False, kernel=kernel)
-        # compiled path: [ram made, ram released, blow over, second impact allowed, started],
-        # the scalar parameters and the monitoring buffers
+        # [ram made, ram released, blow over, second impact allowed, steps taken > 0]
         self._flags = np.zeros(5, np.int64)
-        self._flags[3] = s.second_impact
-        self._flags_spare = self._flags.copy()
-        #: compute the energy and work outputs in :meth:`evaluate` (False: they read NaN; the
-        #: state and every other output are unchanged)
-        self.monitor = True
         self._pending: tuple[Any, ...] | None = None
-        self._h_next: float | None = None  # the step size step() was last called with
-        self._hp = np.array([nR, self.iR, self.iS, self.iA, s.k_A, s.k_H, self.m_ram], float)
-        self._buffers = tuple(np.empty(n) for _ in range(4))
-        # undamped: one set of kernel constants (K band, factor of M) for every step size
-        self._C = self.integrator.kernel_constants(0.0) if self.integrator.kernel else None
+        self._h_next = 0.0  # the step size step() was last called with (0: none yet)
+        # compiled path (one internal step per macro step): one kernel call per macro step on
+        # few packed arrays (kernels.hammer_macro): the constants (undamped: one set for every
+        # step size) with f_g and m_row, a ring of three states the integrator's arrays are
+        # views of, scratch rows, the flags now and after the step, parameters and results
+        self._macro = self.integrator.kernel and s.substeps == 1
+        # parameters, bookkeeping and outputs (layout: kernels.hammer_macro, hammer_outputs);
+        # the work bookkeeping lives here on both paths (properties W, F_prev, ... below)
+        self._sc = np.zeros(55)
+        self._state_out: tuple[Any, ...] | None = None  # state_outputs() of the last compiled step
+        self._h_ok = math.nan  # the last step size found stable
+        self._sc[:7] = (nR, self.iR, self.iS, self.iA, s.k_A, s.k_H, self.m_ram)
+        self._sc[20:24] = (math.sin(s.alpha), math.cos(s.azimuth), math.sin(s.azimuth), 1.0)
+        self._bk = self._sc[24:32]
+        if self._macro:
+            m_pad = np.zeros(n)
+            m_pad[:nR] = self.m_row
+            self._CG = np.ascontiguousarray(np.vstack([self.integrator.kernel_constants(0.0), self.f_g, m_pad]))
+            self._R = np.zeros((3, 3, n))
+            self._views = tuple(tuple(self._R[g]) for g in range(3))
+            self._V = np.zeros((5, n))
+            self._F = np.zeros((2, 5), np.int64)
+            self._g = 0
+            self._ring_w: np.ndarray | None = None  # integ.w while the integrator's arrays are ring views
+            self._flags = self._F[0]
         self._sin_a = math.sin(s.alpha)
         self._cos_az = math.cos(s.azimuth)
         self._sin_az = math.sin(s.azimuth)
@@ -281,6 +295,7 @@ class HammerModel:
         self.ram_made = False
         self.ram_released = False
         self.blow_over = False
+        self._flags[3] = s.second_impact
         self._flags[4] = 0  # no step taken
         #: macro steps retaken for a contact event since initialise (a diagnostic, not state)
         self.retakes = 0
@@ -292,6 +307,7 @@ class HammerModel:
         self.wh_prev2 = 0.0  # the follower top one step before that
         # summed in the order of the monitoring, so that E_pot(t0) is exactly zero
         self.E_pot0 = kernels.dot(self.f_g, self.w_init) if self.integrator.kernel else float(self.f_g @ self.w_init)
+        self._sc[7] = self.E_pot0
         self._cache: tuple[Any, ...] | None = None
         self._pending = None
         self.evaluate(w_head)
@@ -374,44 +390,34 @@ class HammerModel:
     # ------------------------------------------------------------------ monitoring
     def evaluate(self, w_head: float) -> None:
         """Outputs at the current communication point for follower top ``w_head``."""
-        s = self.spec
         integ = self.integrator
+        if self._macro:
+            # the same quantities as the numpy branch, and the step that usually follows
+            # (same state, w_head and h), in one compiled call
+            if integ.w is not self._ring_w:
+                self._sync_ring()
+            h = self._h_next
+            sc = self._sc
+            kernels.hammer_macro(self._CG, self._R, self._V, self._F, sc, self._g, w_head, h, integ.h_last or 0.0)
+            self._pending = (integ.steps, w_head, h) if h else None
+            (self.F_head, self.Q, self.Q_x, self.Q_y, af, self.v_ram, self.E_ram_kin, self.E_kin, self.E_strain,
+             self.E_pot, self.W_follower) = sc[40:51].tolist()
+            self.contact_af = af != 0.0
+            return
+        s = self.spec
         w = integ.w
         nR = self.nR
-        if integ.kernel:
-            # the same quantities as the numpy branch, in one compiled call
-            loads, a, v, Mv = self._buffers  # read by step() only (through the cache)
-            v_base, kick = self._velocity_base()
-            v_k = v_base if integ.steps == 0 else integ.v_half  # the kinetic energy's velocity
-            h = self._h_next
-            if h is not None and s.substeps == 1:
-                # the step that usually follows (same state, w_head and h) in the same call
-                first = integ.v0 is not None
-                vs_base, vs_kick = (integ.v0, 0.5 * h) if first else (integ.v_half, h)
-                out = np.empty((4, self.n))
-                flags_new = self._flags_spare
-                p_ra, p_sh, f, d_ra, d_af, e_ram, e_kin, p_ram, wkw, fgw = kernels.hammer_evaluate_step(
-                    self._C, w, integ.w_prev, integ.Kw, v_base, kick, v_k, w_head, self.f_g, self.m_row, self._hp,
-                    loads, a, v, Mv,
-                    h, integ.v_half, vs_base, vs_kick, self._flags, flags_new, out)
-                self._pending = (integ.steps, w_head, h, out, flags_new)
-            else:
-                p_ra, p_sh, f, d_ra, d_af, e_ram, e_kin, p_ram, wkw, fgw = kernels.hammer_evaluate(
-                    self._C, w, integ.w_prev, integ.Kw, v_base, kick, v_k, w_head, self.ram_released, self.f_g,
-                    self.m_row, self._hp, loads, a, v, Mv)
-            contacts = (p_ra, p_sh, f, d_ra, d_af)
-        else:
-            contacts = self._contacts(w_head)
-            p_ra, p_sh, f, _, _ = contacts
-            loads = self._loads(p_ra, p_sh, f)
-            a = integ.acceleration(loads)
-            v = integ.velocity(a=a)  # v_{n-1/2} + h/2 a_n
-            v_k = v if integ.steps == 0 else integ.v_half  # the kinetic energy's velocity
-            p_ram = float(self.m_row @ v[:nR])
-            if self.monitor:
-                e_ram, e_kin = 0.5 * float(v[:nR] @ (self.M[:nR, :nR] @ v[:nR])), 0.5 * float(v_k @ (self.M @ v_k))
-                wkw = float(integ.w_prev @ integ.Kw)
-                fgw = 0.5 * (float(self.f_g @ w) + float(self.f_g @ integ.w_prev))
+        contacts = self._contacts(w_head)
+        p_ra, p_sh, f, _, _ = contacts
+        loads = self._loads(p_ra, p_sh, f)
+        a = integ.acceleration(loads)
+        v = integ.velocity(a=a)  # v_{n-1/2} + h/2 a_n
+        v_k = v if integ.steps == 0 else integ.v_half  # the kinetic energy's velocity
+        p_ram = float(self.m_row @ v[:nR])
+        if self.monitor:
+            e_ram, e_kin = 0.5 * float(v[:nR] @ (self.M[:nR, :nR] @ v[:nR])), 0.5 * float(v_k @ (self.M @ v_k))
+            wkw = float(integ.w_prev @ integ.Kw)
+            fgw = 0.5 * (float(self.f_g @ w) + float(self.f_g @ integ.w_prev))
         # step() reuses these while state and w_head are unchanged (same arithmetic)
         self._cache = (integ.steps, w_head, contacts, loads, a)
         self.F_head = f
@@ -435,6 +441,8 @@ class HammerModel:
     def state_outputs(self) -> tuple[float, float, float, bool, bool, bool]:
         """(w_anvil, d_ram_anvil, d_casing_anvil, contact_ra, contact_sh, first blow not over)
         at the current state, in one call (the properties below, for the component's ports)."""
+        if self._state_out is not None and self.integrator.w is self._ring_w:
+            return self._state_out
         w = self.integrator.w
         w_a = float(w[self.iA])
         d_ra = float(w[self.iR]) - w_a
@@ -471,6 +479,24 @@ class HammerModel:
 
     def step(self, h: float, w_head: float, v_head: float) -> None:
         """Advance t_n -> t_n + h with the follower top at ``w_head + s v_head`` (s in [0, h))."""
+        if h != self._h_ok:
+            self._check_step(h)
+            self._h_ok = h
+        if self._macro:
+            self._fast_step(h, w_head, v_head)
+            return
+        n_sub = self.spec.substeps
+        dl = h / n_sub
+        retake = n_sub == 1 and self.spec.event_substeps > 1 and not self._macro
+        mark = self._mark() if retake else None
+        self._step_once(h, dl, w_head, v_head)
+        if retake:
+            fast = self._internal_event(mark)
+            if fast[0] or fast[1]:
+                self._restore(mark)
+                self._retake(h, w_head, v_head, self.spec.event_substeps, fast)
+
+    def _check_step(self, h: float) -> None:
         n_sub = self.spec.substeps
         dl = h / n_sub
         if not dl <= self.h_stable * (1.0 + 1e-12):  # tolerance: h = max_step() passes
@@ -480,29 +506,12 @@ class HammerModel:
                 f"k_A = {self.spec.k_A:g} N/m, m_anvil = {self.spec.m_anvil:g} kg; use h <= "
                 f"{self.max_step():.6g} s or more substeps"
             )
-        retake = n_sub == 1 and self.spec.event_substeps > 1
-        mark = self._mark() if retake else None
-        self._step_once(h, dl, w_head, v_head)
-        if retake:
-            fast = self._internal_event(mark)
-            if fast[0] or fast[1]:
-                self._restore(mark)
-                self._retake(h, w_head, v_head, self.spec.event_substeps, fast)
 
     def _step_once(self, h: float, dl: float, w_head: float, v_head: float) -> None:
         """The macro step as ``spec.substeps`` leapfrog steps of ``dl`` (compiled or numpy)."""
         n_sub = self.spec.substeps
         integ = self.integrator
         c = self._cache
-        if integ.kernel and n_sub == 1:
-            self._h_next = h
-            p = self._pending
-            self._pending = None
-            if p is not None and p[0] == integ.steps and p[1] == w_head and p[2] == h:
-                self._commit(h, w_head, c[2][:3], c[4], p[3], p[4])
-            else:
-                self._kernel_step(dl, w_head, c is not None and c[0] == integ.steps and c[1] == w_head)
-            return
         if c is not None and c[0] == integ.steps and c[1] == w_head:
             _, _, (p_ra, p_sh, f, d_ra, d_af), loads, a = c
         else:
@@ -593,6 +602,7 @@ class HammerModel:
         w_star = w - h * v
         integ.w_prev, integ.w, integ.Kw = w_star, w, self.K @ w
         integ.v_half_prev, integ.v_half, integ.h_last, integ.steps = v, v, h, steps + 1
+        self._flags[4] = 1
         # the springs' staggered energies P* P_{n+1} / 2k with the linear force at w_n*
         # (unclipped: the next step then changes them by exactly P_{n+1} (d_{n+2} - d*) / 2
         # while a spring stays closed; an open spring at t_n+1 stores nothing either way)
@@ -629,33 +639,93 @@ class HammerModel:
         self.P_prev = (p_ra, p_sh)
         self.wh_prev = w_head
 
-    def _kernel_step(self, h: float, w_head: float, cached: bool) -> None:
-        """:meth:`step` with one internal step, by the compiled kernel (the same arithmetic)."""
+    def _fast_step(self, h: float, w_head: float, v_head: float) -> None:
+        """:meth:`step` on the compiled path: the step :meth:`evaluate` computed for these
+        inputs (or computed now), taken, or retaken in substeps if it holds a contact event."""
         integ = self.integrator
-        c = self._cache
-        loads, a = (c[3], c[4]) if cached else self._buffers[:2]
-        first = integ.v0 is not None
-        v_base, kick = (integ.v0, 0.5 * h) if first else (integ.v_half, h)
-        flags = self._flags_spare
-        flags[:] = self._flags
-        out = np.empty((4, self.n))
-        forces = kernels.hammer_step(h, w_head, cached, self._C, integ.w, integ.Kw, integ.v_half, v_base,
-                                     kick, self.f_g, self.m_row, self._hp, flags, loads, a, out)
-        self._commit(h, w_head, forces, a, out, flags)
-
-    def _commit(self, h: float, w_head: float, forces: tuple[float, float, float], a: np.ndarray,
-                out: np.ndarray, flags: np.ndarray) -> None:
-        """Take a step a kernel computed: the work up to t_n, the new flags and state;
-        ``forces`` = (P_RA, P_H, F_head) at t_n."""
-        integ = self.integrator
-        self._cache = None
-        self._book(w_head, *forces)
-        self._flags, self._flags_spare = flags, self._flags
-        first = integ.v0 is not None
-        integ.advance(h, out, ())
-        if first:  # the half kick from v0: v_{-1/2} = v0 - h/2 a_0
-            integ.v_half_prev = integ.v0 - (0.5 * h) * a
+        sc = self._sc
+        if self._pending != (integ.steps, w_head, h):
+            if integ.w is not self._ring_w:
+                self._sync_ring()
+            kernels.hammer_macro(self._CG, self._R, self._V, self._F, sc, self._g, w_head, h, integ.h_last or 0.0)
+        self._pending = None
+        self._h_next = h
+        ev, changed = sc[18:20].tolist()
+        if ev and self.spec.event_substeps > 1:
+            self._state_out = None
+            self._retake(h, w_head, v_head, self.spec.event_substeps, (ev != 2.0, ev >= 2.0))
+            return
+        sc[24:32] = sc[32:40]  # the work up to t_n and t_n's forces (_book, in the kernel)
+        F = self._F
+        if changed:
+            F[0] = F[1]
+        g = self._g = (self._g + 1) % 3
+        if integ.v0 is not None:  # the half kick from v0: v_{-1/2} = v0 - h/2 a_0
+            integ.v_half_prev = integ.v0 - (0.5 * h) * self._V[1]
             integ.v0 = None
+        else:
+            integ.v_half_prev = integ.v_half
+        integ.w_prev = integ.w
+        w, integ.v_half, integ.Kw = self._views[g]
+        integ.w = self._ring_w = w
+        integ.h_last = h
+        integ.steps += 1
+        w_a, d_ra, d_sh = sc[52:55].tolist()
+        flags = F[0]
+        self._state_out = (w_a, d_ra, d_sh, d_ra > 0.0 and not flags[1], d_sh > 0.0, not flags[2])
+
+    def _sync_ring(self) -> None:
+        """Copy the integrator's state into the ring (after initialise, set_state or a
+        retake gave it new arrays) and make its arrays views of the ring again."""
+        integ = self.integrator
+        R, g = self._R, self._g
+        gp = (g + 2) % 3
+        R[gp, 0], R[gp, 1] = integ.w_prev, integ.v_half_prev
+        R[g, 0], R[g, 1], R[g, 2] = integ.w, integ.v_half, integ.Kw
+        if integ.v0 is not None:
+            self._V[4] = integ.v0
+        integ.w, integ.v_half, integ.Kw = self._views[g]
+        integ.w_prev, integ.v_half_prev = self._views[gp][0], self._views[gp][1]
+        self._ring_w = integ.w
+
+    # the work bookkeeping lives in the kernels' scalar array (both paths)
+    def _bk_property(i: int, doc: str) -> property:  # noqa: N805 - a class-body helper
+        return property(lambda self: float(self._bk[i]), lambda self, v: self._bk.__setitem__(i, v), doc=doc)
+
+    W = _bk_property(0, "work of F_head on the follower top booked up to the last step (J)")
+    F_store = _bk_property(2, "the anvil-follower force in the spring's staggered energy (F_prev but after a retake)")
+    wh_prev = _bk_property(5, "the follower top at the last step (m)")
+    wh_prev2 = _bk_property(6, "the follower top one step before that (m)")
+    del _bk_property
+
+    @property
+    def F_prev(self) -> float | None:
+        """F_head of the last step (N); None before the first."""
+        return float(self._bk[1]) if self._bk[7] else None
+
+    @F_prev.setter
+    def F_prev(self, v: float | None) -> None:
+        self._bk[7] = v is not None
+        self._bk[1] = 0.0 if v is None else v
+
+    @property
+    def P_prev(self) -> tuple[float, float]:
+        """(P_RA, P_H) in the springs' staggered energy: the forces at the last step (N)."""
+        return float(self._bk[3]), float(self._bk[4])
+
+    @P_prev.setter
+    def P_prev(self, v: tuple[float, float]) -> None:
+        self._bk[3], self._bk[4] = v
+
+    @property
+    def monitor(self) -> bool:
+        """Compute the energy and work outputs in :meth:`evaluate` (False: they read NaN; the
+        state and every other output are unchanged)."""
+        return bool(self._sc[23])
+
+    @monitor.setter
+    def monitor(self, on: bool) -> None:
+        self._sc[23] = bool(on)
 
     # the contact flags live in one small array the compiled step updates in place
     ram_made = property(lambda self: bool(self._flags[0]), lambda self, v: self._flags.__setitem__(0, bool(v)),

@@ -22,7 +22,7 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 
-__all__ = ["NUMBA", "P", "band", "half_bandwidth", "cholesky_band", "band_matvec", "pack", "cd_step", "cd_step_any", "pile_step", "pile_outputs", "band_solve", "cd_kick", "hammer_monitor", "hammer_contacts", "hammer_staggered", "hammer_evaluate", "hammer_step", "hammer_evaluate_step", "cd_step_diag", "modal_step", "dot", "compiled"]
+__all__ = ["NUMBA", "P", "band", "half_bandwidth", "cholesky_band", "band_matvec", "pack", "cd_step", "cd_step_any", "pile_step", "pile_outputs", "band_solve", "cd_kick", "hammer_monitor", "hammer_contacts", "hammer_staggered", "hammer_step", "hammer_outputs", "hammer_macro", "cd_step_diag", "modal_step", "dot", "compiled"]
 
 try:  # pragma: no cover - depends on the environment
     if os.environ.get("PILECOSIM_NO_NUMBA"):
@@ -343,26 +343,12 @@ def hammer_staggered(C, w, w_prev, Kw, v_half, f_g, tmp):
 
 
 @_jit
-def hammer_evaluate(C, w, w_prev, Kw, v_base, kick, v_half, w_f, released, f_g, m_row, hp, loads, a, v, Mv):
-    """Contacts, loads and :func:`hammer_monitor` at t_n in one call; ``hp`` = (n_ram, i_R,
-    i_S, i_A, k_A, k_H, m_ram).  Returns the contacts' five values, the ram's kinetic energy
-    and momentum at t_n and the three :func:`hammer_staggered` terms (``v_half``: the
-    velocity of the last half step, ``v0`` before the first)."""
-    nR, iR, iS, iA = int(hp[0]), int(hp[1]), int(hp[2]), int(hp[3])
-    p_ra, p_sh, f, d_ra, d_af = hammer_contacts(w, w_f, released, iR, iS, iA, hp[4], hp[5])
-    hammer_loads(f_g, p_ra, p_sh, f, iR, iS, iA, loads)
-    e_ram, _, p_ram, _, _ = hammer_monitor(C, loads, Kw, w, v_base, kick, nR, m_row, f_g, a, v, Mv)
-    e_kin, wkw, fgw = hammer_staggered(C, w, w_prev, Kw, v_half, f_g, Mv)
-    return p_ra, p_sh, f, d_ra, d_af, e_ram, 0.5 * e_kin, p_ram, wkw, fgw
-
-
-@_jit
 def hammer_step(h, w_f, cached, C, w, Kw, v_half, v_base, kick, f_g, m_row, hp, flags, loads, a, out):
     """One leapfrog step of the hammer (:meth:`HammerModel.step`, one internal step): the
     contacts, loads and ``a`` at t_n unless ``cached`` (then ``loads``, ``a`` hold them), the
     contact flags ``flags`` = [ram made, ram released, blow over, second impact allowed,
     steps taken > 0] updated in place, the kick ``v_new = v_base + kick a`` into ``out``
-    (``hp`` as in :func:`hammer_evaluate`).  Returns (P_RA, P_H, F_head) at t_n."""
+    (``hp`` = (n_ram, i_R, i_S, i_A, k_A, k_H, m_ram)).  Returns (P_RA, P_H, F_head) at t_n."""
     nR, iR, iS, iA = int(hp[0]), int(hp[1]), int(hp[2]), int(hp[3])
     p_ra, p_sh, f, d_ra, d_af = hammer_contacts(w, w_f, flags[1] != 0, iR, iS, iA, hp[4], hp[5])
     if not cached:
@@ -387,16 +373,110 @@ def hammer_step(h, w_f, cached, C, w, Kw, v_half, v_base, kick, f_g, m_row, hp, 
 
 
 @_jit
-def hammer_evaluate_step(C, w, w_prev, Kw, v_base, kick, v_k, w_f, f_g, m_row, hp, loads, a, v, Mv,
-                         h, v_half, v_base_s, kick_s, flags, flags_new, out):
-    """:func:`hammer_evaluate` and, on its loads and acceleration, the :func:`hammer_step` of
-    size ``h`` that usually follows (flags updated into ``flags_new``, state into ``out``):
-    one call per macro step when the master evaluates and then steps with the same inputs."""
-    for k in range(flags.shape[0]):
-        flags_new[k] = flags[k]
-    r = hammer_evaluate(C, w, w_prev, Kw, v_base, kick, v_k, w_f, flags[1] != 0, f_g, m_row, hp, loads, a, v, Mv)
-    hammer_step(h, w_f, True, C, w, Kw, v_half, v_base_s, kick_s, f_g, m_row, hp, flags_new, loads, a, out)
-    return r
+def hammer_outputs(sc, flags, w_f):
+    """The hammer's outputs at t_n from the contact and monitoring values in ``sc`` 8-17
+    (:func:`hammer_macro`), into ``sc`` 40-50: F_head, Q, Q_x, Q_y, anvil-follower contact,
+    v_ram, E_ram_kin, E_kin, E_strain, E_pot, W_follower (:meth:`HammerModel.evaluate`),
+    51 the work up to t_n.
+    In: 7 E_pot(t0), 20-22 sin(alpha), cos and sin(azimuth), 23 monitor (0: the energy
+    and work outputs are NaN), 24-31 the bookkeeping (W, F_prev, F_store, P_RA and P_H of
+    the last step, w_head of the last step and of the one before, a step taken)."""
+    p_ra, p_sh, f = sc[8], sc[9], sc[10]
+    q = f * sc[20] if flags[2] == 0 else 0.0
+    sc[40], sc[41], sc[42], sc[43] = f, q, q * sc[21], q * sc[22]
+    sc[44] = 1.0 if f > 0.0 else 0.0
+    sc[45] = sc[15] / sc[6]
+    has = sc[31] != 0.0
+    # the centred work of F_head up to the last step (51: kept when not reported)
+    sc[51] = sc[24] + 0.5 * sc[25] * (w_f - sc[30]) if has else sc[24]
+    if sc[23] == 0.0:
+        for k in range(46, 51):
+            sc[k] = np.nan
+        return
+    sc[50] = sc[51]
+    kA, kH = sc[4], sc[5]
+    f_p, pra_p, psh_p = (sc[26], sc[27], sc[28]) if has else (f, p_ra, p_sh)
+    sc[46], sc[47] = sc[13], sc[14]
+    sc[48] = 0.5 * sc[16] + 0.5 * (pra_p * p_ra / kA + f_p * f / kA + psh_p * p_sh / kH)
+    sc[49] = sc[7] - sc[17]
+
+
+@_jit
+def hammer_macro(CG, R, V, F, sc, g, w_f, h, h_last):
+    """The hammer's whole macro step in one call, on few packed arguments (numba's dispatch
+    costs per argument): the outputs at t_n and, with ``h > 0``, the leapfrog step that
+    follows (:meth:`structural.hammer_model.HammerModel.evaluate` and ``step``, one internal
+    step; the numpy branch there is the same arithmetic).
+
+    ``CG`` (17, n): :func:`pack` rows and ``f_g``, ``m_row`` (zero-padded); ``R`` (3, 3, n):
+    a ring of states (w, v_half, Kw), generation ``g`` current and ``g - 1`` its previous
+    (``w_prev``), the step written into ``g + 1``; ``V`` (5, n): loads, a, v, M v, v0;
+    ``F`` (2, 5) int: the flags of :func:`hammer_step` now (row 0) and after the step
+    (row 1); ``sc``: in 0-6 (n_ram, i_R, i_S, i_A, k_A, k_H, m_ram), out 8-17 the five
+    contact values, ram kinetic energy, kinetic energy (staggered), ram momentum,
+    ``w_prev . K w``, ``f_g . (w + w_prev)/2``, 18 the contact events of the step (1: the
+    ram-anvil, 2: the casing-anvil spring changed sign strictly within it), 19 whether the
+    flags changed; the bookkeeping and outputs of :func:`hammer_outputs` (24-50), and with
+    the step the bookkeeping after it (32-39, the layout of 24-31) and the anvil's
+    displacement and the ram-anvil and casing-anvil gaps after it (52-54).  Before the first step
+    (flag 4 clear) the velocity is ``v0``."""
+    nR, iR, iS, iA = int(sc[0]), int(sc[1]), int(sc[2]), int(sc[3])
+    gp = (g + 2) % 3
+    w, v_half, Kw, w_prev = R[g, 0], R[g, 1], R[g, 2], R[gp, 0]
+    f_g, m_row = CG[15], CG[16]
+    loads, a, v, Mv = V[0], V[1], V[2], V[3]
+    flags, flags_new = F[0], F[1]
+    started = flags[4] != 0
+    v_base = v_half if started else V[4]
+    p_ra, p_sh, f, d_ra, d_af = hammer_contacts(w, w_f, flags[1] != 0, iR, iS, iA, sc[4], sc[5])
+    hammer_loads(f_g, p_ra, p_sh, f, iR, iS, iA, loads)
+    # hammer_monitor and hammer_staggered with one M product: M v_n = M v_base + kick r,
+    # r = loads - K w = M a_n (equal to round-off)
+    n = w.shape[0]
+    for k in range(n):
+        v[k] = loads[k] - Kw[k]
+    band_solve(CG, v, a)
+    band_matvec(CG[10:15], v_base, Mv)
+    kick = 0.5 * h_last if started else 0.0
+    e_ram = p_ram = e_kin = wkw = fg0 = fg1 = 0.0
+    for k in range(n):
+        vk = v_base[k] + kick * a[k]
+        if k < nR:
+            e_ram += vk * (Mv[k] + kick * v[k])
+            p_ram += m_row[k] * vk
+        e_kin += v_base[k] * Mv[k]
+        wkw += w_prev[k] * Kw[k]
+        fg0 += f_g[k] * w[k]
+        fg1 += f_g[k] * w_prev[k]
+        v[k] = vk
+    sc[8], sc[9], sc[10], sc[11], sc[12] = p_ra, p_sh, f, d_ra, d_af
+    sc[13], sc[14], sc[15], sc[16], sc[17] = 0.5 * e_ram, 0.5 * e_kin, p_ram, wkw, 0.5 * (fg0 + fg1)
+    sc[18] = 0.0
+    sc[19] = 0.0
+    hammer_outputs(sc, flags, w_f)
+    if h > 0.0:
+        # the work booked up to t_n and t_n's forces, taken by the step
+        has = sc[31] != 0.0
+        sc[32] = sc[51]
+        sc[33], sc[34], sc[35], sc[36] = f, f, p_ra, p_sh
+        sc[37], sc[38], sc[39] = w_f, sc[29] if has else w_f, 1.0
+        for k in range(5):
+            flags_new[k] = flags[k]
+        wn = R[(g + 1) % 3]
+        hammer_step(h, w_f, True, CG, w, Kw, v_half, v_base, h if started else 0.5 * h, f_g, m_row, sc, flags_new,
+                    loads, a, wn)
+        wn = wn[0]
+        ev = 0.0
+        if (w[iS] - w[iA]) * (wn[iS] - wn[iA]) < 0.0:
+            ev += 2.0
+        if flags[1] == 0 and (w[iR] - w[iA]) * (wn[iR] - wn[iA]) < 0.0:
+            ev += 1.0
+        sc[18] = ev
+        for k in range(5):
+            if flags_new[k] != flags[k]:
+                sc[19] = 1.0
+        # the state outputs at t_n+1 (HammerModel.state_outputs)
+        sc[52], sc[53], sc[54] = wn[iA], wn[iR] - wn[iA], wn[iS] - wn[iA]
 
 
 @_jit
