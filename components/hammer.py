@@ -227,16 +227,9 @@ class Hammer(Component):
     def evaluate(self) -> None:
         m = self._model
         m.evaluate(self.w_head)
-        self.F_head = m.F_head
-        self.Q_head_x = m.Q_x
-        self.Q_head_y = m.Q_y
-        self.contact_anvil_follower = m.contact_af
-        self.v_ram = m.v_ram
-        self.E_ram_kin = m.E_ram_kin
-        self.E_kin = m.E_kin
-        self.E_strain = m.E_strain
-        self.E_pot = m.E_pot
-        self.W_follower = m.W_follower
+        (self.F_head, _, self.Q_head_x, self.Q_head_y, af, self.v_ram, self.E_ram_kin, self.E_kin, self.E_strain,
+         self.E_pot, self.W_follower) = m.out  # HammerModel.OUTPUTS
+        self.contact_anvil_follower = af != 0.0
 
     def do_step(self, t: float, h: float) -> None:
         try:

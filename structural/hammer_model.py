@@ -250,12 +250,14 @@ class HammerModel:
         self._macro = self.integrator.kernel and s.substeps == 1
         # parameters, bookkeeping and outputs (layout: kernels.hammer_macro, hammer_outputs);
         # the work bookkeeping lives here on both paths (properties W, F_prev, ... below)
-        self._sc = np.zeros(55)
+        self._sc = np.zeros(kernels.HAMMER_SC)
         self._state_out: tuple[Any, ...] | None = None  # state_outputs() of the last compiled step
         self._h_ok = math.nan  # the last step size found stable
         self._sc[:7] = (nR, self.iR, self.iS, self.iA, s.k_A, s.k_H, self.m_ram)
         self._sc[20:24] = (math.sin(s.alpha), math.cos(s.azimuth), math.sin(s.azimuth), 1.0)
-        self._bk = self._sc[24:32]
+        b = kernels.HAMMER_BK
+        self._bks = tuple(self._sc[b + 8 * g: b + 8 * g + 8] for g in range(3))  # one per state of the ring
+        self._bk = self._bks[0]  # the current state's (the numpy path: always this one)
         if self._macro:
             m_pad = np.zeros(n)
             m_pad[:nR] = self.m_row
@@ -400,9 +402,7 @@ class HammerModel:
             sc = self._sc
             kernels.hammer_macro(self._CG, self._R, self._V, self._F, sc, self._g, w_head, h, integ.h_last or 0.0)
             self._pending = (integ.steps, w_head, h) if h else None
-            (self.F_head, self.Q, self.Q_x, self.Q_y, af, self.v_ram, self.E_ram_kin, self.E_kin, self.E_strain,
-             self.E_pot, self.W_follower) = sc[40:51].tolist()
-            self.contact_af = af != 0.0
+            self.out = sc[48:59].tolist()
             return
         s = self.spec
         w = integ.w
@@ -420,23 +420,32 @@ class HammerModel:
             fgw = 0.5 * (float(self.f_g @ w) + float(self.f_g @ integ.w_prev))
         # step() reuses these while state and w_head are unchanged (same arithmetic)
         self._cache = (integ.steps, w_head, contacts, loads, a)
-        self.F_head = f
         q = f * self._sin_a if not self.blow_over else 0.0
-        self.Q = q
-        self.Q_x = q * self._cos_az
-        self.Q_y = q * self._sin_az
-        self.contact_af = f > 0.0
-        self.v_ram = p_ram / self.m_ram
+        v_ram = p_ram / self.m_ram
         if not self.monitor:  # energy and work bookkeeping not asked for: NaN, never stale
-            self.E_ram_kin = self.E_kin = self.E_strain = self.E_pot = self.W_follower = math.nan
+            nan = math.nan
+            self.out = [f, q, q * self._cos_az, q * self._sin_az, float(f > 0.0), v_ram, nan, nan, nan, nan, nan]
             return
-        self.E_ram_kin = e_ram
-        self.E_kin = e_kin
         # the springs' staggered energies P_{n-1} P_n / 2k (at t0: the physical P_0^2 / 2k)
         f_p, (pra_p, psh_p) = (f, (p_ra, p_sh)) if self.F_prev is None else (self.F_store, self.P_prev)
-        self.E_strain = 0.5 * wkw + 0.5 * (pra_p * p_ra / s.k_A + f_p * f / s.k_A + psh_p * p_sh / s.k_H)
-        self.E_pot = self.E_pot0 - fgw
-        self.W_follower = self._work_to(w_head)
+        e_strain = 0.5 * wkw + 0.5 * (pra_p * p_ra / s.k_A + f_p * f / s.k_A + psh_p * p_sh / s.k_H)
+        self.out = [f, q, q * self._cos_az, q * self._sin_az, float(f > 0.0), v_ram, e_ram, e_kin, e_strain,
+                    self.E_pot0 - fgw, self._work_to(w_head)]
+
+    #: the names of :attr:`out`, the outputs of the last :meth:`evaluate` (also properties)
+    OUTPUTS = ("F_head", "Q", "Q_x", "Q_y", "contact_af", "v_ram", "E_ram_kin", "E_kin", "E_strain", "E_pot",
+               "W_follower")
+    F_head = property(lambda self: self.out[0], doc="F_head (N): the anvil-follower force, compression +")
+    Q = property(lambda self: self.out[1], doc="lateral shear on the follower top (N)")
+    Q_x = property(lambda self: self.out[2], doc="lateral shear, x (N)")
+    Q_y = property(lambda self: self.out[3], doc="lateral shear, y (N)")
+    contact_af = property(lambda self: self.out[4] != 0.0, doc="anvil-follower spring in compression")
+    v_ram = property(lambda self: self.out[5], doc="ram mean velocity (m/s) at t_n")
+    E_ram_kin = property(lambda self: self.out[6], doc="ram kinetic energy at t_n (J)")
+    E_kin = property(lambda self: self.out[7], doc="kinetic energy, the scheme's at t_n - h/2 (J)")
+    E_strain = property(lambda self: self.out[8], doc="strain energy (rods, springs), the scheme's at t_n - h/2 (J)")
+    E_pot = property(lambda self: self.out[9], doc="gravity potential energy from t0, at t_n - h/2 (J)")
+    W_follower = property(lambda self: self.out[10], doc="centred work of F_head on the follower top (J)")
 
     def state_outputs(self) -> tuple[float, float, float, bool, bool, bool]:
         """(w_anvil, d_ram_anvil, d_casing_anvil, contact_ra, contact_sh, first blow not over)
@@ -655,11 +664,11 @@ class HammerModel:
             self._state_out = None
             self._retake(h, w_head, v_head, self.spec.event_substeps, (ev != 2.0, ev >= 2.0))
             return
-        sc[24:32] = sc[32:40]  # the work up to t_n and t_n's forces (_book, in the kernel)
         F = self._F
         if changed:
             F[0] = F[1]
         g = self._g = (self._g + 1) % 3
+        self._bk = self._bks[g]  # the work up to t_n and t_n's forces, booked by the kernel
         if integ.v0 is not None:  # the half kick from v0: v_{-1/2} = v0 - h/2 a_0
             integ.v_half_prev = integ.v0 - (0.5 * h) * self._V[1]
             integ.v0 = None
@@ -670,9 +679,8 @@ class HammerModel:
         integ.w = self._ring_w = w
         integ.h_last = h
         integ.steps += 1
-        w_a, d_ra, d_sh = sc[52:55].tolist()
-        flags = F[0]
-        self._state_out = (w_a, d_ra, d_sh, d_ra > 0.0 and not flags[1], d_sh > 0.0, not flags[2])
+        w_a, d_ra, d_sh, released, over = sc[60:65].tolist()
+        self._state_out = (w_a, d_ra, d_sh, d_ra > 0.0 and not released, d_sh > 0.0, not over)
 
     def _sync_ring(self) -> None:
         """Copy the integrator's state into the ring (after initialise, set_state or a

@@ -22,7 +22,7 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 
-__all__ = ["NUMBA", "P", "band", "half_bandwidth", "cholesky_band", "band_matvec", "pack", "cd_step", "cd_step_any", "pile_step", "pile_outputs", "band_solve", "cd_kick", "hammer_monitor", "hammer_contacts", "hammer_staggered", "hammer_step", "hammer_outputs", "hammer_macro", "cd_step_diag", "modal_step", "dot", "compiled"]
+__all__ = ["NUMBA", "P", "band", "half_bandwidth", "cholesky_band", "band_matvec", "pack", "cd_step", "cd_step_any", "pile_step", "pile_outputs", "band_solve", "cd_kick", "hammer_monitor", "hammer_contacts", "hammer_staggered", "hammer_step", "hammer_outputs", "hammer_macro", "HAMMER_BK", "HAMMER_SC", "cd_step_diag", "modal_step", "dot", "compiled"]
 
 try:  # pragma: no cover - depends on the environment
     if os.environ.get("PILECOSIM_NO_NUMBA"):
@@ -372,33 +372,38 @@ def hammer_step(h, w_f, cached, C, w, Kw, v_half, v_base, kick, f_g, m_row, hp, 
     return p_ra, p_sh, f
 
 
+#: layout of the hammer's scalar array (kernels.hammer_macro, HammerModel._sc)
+HAMMER_BK = 24  # 3 bookkeeping slots of 8, one per state of the ring
+HAMMER_SC = 65  # 48-58 the outputs, 59 the work, 60-64 the state outputs after the step
+
+
 @_jit
-def hammer_outputs(sc, flags, w_f):
+def hammer_outputs(sc, flags, w_f, b):
     """The hammer's outputs at t_n from the contact and monitoring values in ``sc`` 8-17
-    (:func:`hammer_macro`), into ``sc`` 40-50: F_head, Q, Q_x, Q_y, anvil-follower contact,
+    (:func:`hammer_macro`), into ``sc`` 48-58: F_head, Q, Q_x, Q_y, anvil-follower contact,
     v_ram, E_ram_kin, E_kin, E_strain, E_pot, W_follower (:meth:`HammerModel.evaluate`),
-    51 the work up to t_n.
+    59 the work up to t_n.
     In: 7 E_pot(t0), 20-22 sin(alpha), cos and sin(azimuth), 23 monitor (0: the energy
-    and work outputs are NaN), 24-31 the bookkeeping (W, F_prev, F_store, P_RA and P_H of
-    the last step, w_head of the last step and of the one before, a step taken)."""
+    and work outputs are NaN), ``b``..``b + 7`` the bookkeeping (W, F_prev, F_store, P_RA
+    and P_H of the last step, w_head of the last step and of the one before, a step taken)."""
     p_ra, p_sh, f = sc[8], sc[9], sc[10]
     q = f * sc[20] if flags[2] == 0 else 0.0
-    sc[40], sc[41], sc[42], sc[43] = f, q, q * sc[21], q * sc[22]
-    sc[44] = 1.0 if f > 0.0 else 0.0
-    sc[45] = sc[15] / sc[6]
-    has = sc[31] != 0.0
-    # the centred work of F_head up to the last step (51: kept when not reported)
-    sc[51] = sc[24] + 0.5 * sc[25] * (w_f - sc[30]) if has else sc[24]
+    sc[48], sc[49], sc[50], sc[51] = f, q, q * sc[21], q * sc[22]
+    sc[52] = 1.0 if f > 0.0 else 0.0
+    sc[53] = sc[15] / sc[6]
+    has = sc[b + 7] != 0.0
+    # the centred work of F_head up to the last step (59: kept when not reported)
+    sc[59] = sc[b] + 0.5 * sc[b + 1] * (w_f - sc[b + 6]) if has else sc[b]
     if sc[23] == 0.0:
-        for k in range(46, 51):
+        for k in range(54, 59):
             sc[k] = np.nan
         return
-    sc[50] = sc[51]
+    sc[58] = sc[59]
     kA, kH = sc[4], sc[5]
-    f_p, pra_p, psh_p = (sc[26], sc[27], sc[28]) if has else (f, p_ra, p_sh)
-    sc[46], sc[47] = sc[13], sc[14]
-    sc[48] = 0.5 * sc[16] + 0.5 * (pra_p * p_ra / kA + f_p * f / kA + psh_p * p_sh / kH)
-    sc[49] = sc[7] - sc[17]
+    f_p, pra_p, psh_p = (sc[b + 2], sc[b + 3], sc[b + 4]) if has else (f, p_ra, p_sh)
+    sc[54], sc[55] = sc[13], sc[14]
+    sc[56] = 0.5 * sc[16] + 0.5 * (pra_p * p_ra / kA + f_p * f / kA + psh_p * p_sh / kH)
+    sc[57] = sc[7] - sc[17]
 
 
 @_jit
@@ -416,12 +421,14 @@ def hammer_macro(CG, R, V, F, sc, g, w_f, h, h_last):
     contact values, ram kinetic energy, kinetic energy (staggered), ram momentum,
     ``w_prev . K w``, ``f_g . (w + w_prev)/2``, 18 the contact events of the step (1: the
     ram-anvil, 2: the casing-anvil spring changed sign strictly within it), 19 whether the
-    flags changed; the bookkeeping and outputs of :func:`hammer_outputs` (24-50), and with
-    the step the bookkeeping after it (32-39, the layout of 24-31) and the anvil's
-    displacement and the ram-anvil and casing-anvil gaps after it (52-54).  Before the first step
-    (flag 4 clear) the velocity is ``v0``."""
+    flags changed; the outputs of :func:`hammer_outputs` (48-59) from the bookkeeping slot
+    of generation ``g`` (``24 + 8 g``), and with the step the bookkeeping after it into the
+    slot of ``g + 1``, the anvil's displacement and the ram-anvil and casing-anvil gaps
+    after it (60-62), and the flags ram released and blow over after it (63, 64).  Before
+    the first step (flag 4 clear) the velocity is ``v0``."""
     nR, iR, iS, iA = int(sc[0]), int(sc[1]), int(sc[2]), int(sc[3])
     gp = (g + 2) % 3
+    gn = (g + 1) % 3
     w, v_half, Kw, w_prev = R[g, 0], R[g, 1], R[g, 2], R[gp, 0]
     f_g, m_row = CG[15], CG[16]
     loads, a, v, Mv = V[0], V[1], V[2], V[3]
@@ -453,16 +460,17 @@ def hammer_macro(CG, R, V, F, sc, g, w_f, h, h_last):
     sc[13], sc[14], sc[15], sc[16], sc[17] = 0.5 * e_ram, 0.5 * e_kin, p_ram, wkw, 0.5 * (fg0 + fg1)
     sc[18] = 0.0
     sc[19] = 0.0
-    hammer_outputs(sc, flags, w_f)
+    b = HAMMER_BK + 8 * g
+    hammer_outputs(sc, flags, w_f, b)
     if h > 0.0:
-        # the work booked up to t_n and t_n's forces, taken by the step
-        has = sc[31] != 0.0
-        sc[32] = sc[51]
-        sc[33], sc[34], sc[35], sc[36] = f, f, p_ra, p_sh
-        sc[37], sc[38], sc[39] = w_f, sc[29] if has else w_f, 1.0
+        # the work booked up to t_n and t_n's forces, for the state after the step
+        bn = HAMMER_BK + 8 * gn
+        sc[bn] = sc[59]
+        sc[bn + 1], sc[bn + 2], sc[bn + 3], sc[bn + 4] = f, f, p_ra, p_sh
+        sc[bn + 5], sc[bn + 6], sc[bn + 7] = w_f, sc[b + 5] if sc[b + 7] != 0.0 else w_f, 1.0
         for k in range(5):
             flags_new[k] = flags[k]
-        wn = R[(g + 1) % 3]
+        wn = R[gn]
         hammer_step(h, w_f, True, CG, w, Kw, v_half, v_base, h if started else 0.5 * h, f_g, m_row, sc, flags_new,
                     loads, a, wn)
         wn = wn[0]
@@ -476,7 +484,8 @@ def hammer_macro(CG, R, V, F, sc, g, w_f, h, h_last):
             if flags_new[k] != flags[k]:
                 sc[19] = 1.0
         # the state outputs at t_n+1 (HammerModel.state_outputs)
-        sc[52], sc[53], sc[54] = wn[iA], wn[iR] - wn[iA], wn[iS] - wn[iA]
+        sc[60], sc[61], sc[62] = wn[iA], wn[iR] - wn[iA], wn[iS] - wn[iA]
+        sc[63], sc[64] = flags_new[1], flags_new[2]
 
 
 @_jit
