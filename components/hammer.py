@@ -9,7 +9,10 @@ Conventions: z down, compression positive, SI units; ``alpha`` and ``azimuth`` i
 (alpha is validated to lie in [0, 10] degrees and the error says so in both units).
 ``F_head(t_n) = k_A max(0, w_A(t_n) - w_head(t_n))`` depends directly on ``w_head``
 (declared feedthrough); the state advances t_n -> t_n + h with ``substeps`` internal
-steps, the follower top extrapolated with ``v_head`` (used for nothing else).  The energy
+steps, the follower top extrapolated with ``v_head`` (used for nothing else), and a step
+in which the casing-anvil or ram-anvil spring opens or closes is retaken with that spring
+in ``event_substeps`` substeps.  :meth:`Hammer.select_outputs` leaves the energy and work
+outputs NaN when the run reads none of them.  The energy
 outputs are the scheme's discrete energy at t - h/2 and ``W_follower`` the centred work on
 the ``w_head`` sequence, so hammer and pile energies close together (docs/physics.md).
 :meth:`Hammer.lateral_properties` gives the casing and attached masses for the pile's

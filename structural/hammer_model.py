@@ -43,7 +43,12 @@ by exactly the centred work of its loads, ``r_n . (w_{n+1} - w_{n-1}) / 2``:
 
 With one internal step per macro step, ``E_kin + E_strain + E_pot + W_follower`` is then
 conserved to round-off except for a second-order residue each time a spring opens or
-closes (under ``k (v h)^2 / 8`` per event).  Before the first step the outputs are the
+closes (under ``k (v h)^2 / 8`` per event).  A step in which the casing-anvil or ram-anvil
+spring opens or closes is therefore retaken with that spring resolved in
+``event_substeps`` substeps (multiple time stepping, :meth:`HammerModel._retake`; the
+anvil-follower force stays F_head(t_n), what the pile receives), which cuts their residue
+6- to 60-fold; the anvil-follower events, at the interface, keep theirs
+(docs/physics.md, "Contact events").  Before the first step the outputs are the
 physical energies at t0 (the ram at ``v0``).  ``E_ram_kin`` and ``v_ram`` are the ram's at
 t_n, from the velocity ``v_{n-1/2} + h/2 a_n``.
 """
