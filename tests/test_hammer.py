@@ -351,14 +351,14 @@ def test_contact_events_retaken_in_substeps_close_the_energy():
 
 
 def _scripted_blow(m: HammerModel, steps: int, h: float, stop_at_retake: bool = False) -> list[list[float]]:
-    """Outputs of ``m`` along a scripted follower-top motion (the same for every model)."""
-    names = ("F_head", "E_kin", "E_ram_kin", "E_strain", "E_pot", "v_ram", "W_follower")
+    """Every output of ``m`` (HammerModel.OUTPUTS and state_outputs()) along a scripted
+    follower-top motion (the same for every model)."""
     m.initialise(0.0)
     hist = []
     for i in range(steps):
         w = 0.3 * i * h * (1.0 - math.exp(-i * h / 2e-4))
         m.evaluate(w)
-        hist.append([getattr(m, n) for n in names] + [m.w_anvil, m.d_ram_anvil, m.d_casing_anvil])
+        hist.append(list(m.out) + [float(x) for x in m.state_outputs()])  # every output
         if stop_at_retake:
             saved, before = m.get_state(), m.retakes
         m.step(h, w, 0.3)
