@@ -9,6 +9,8 @@ in this run (best of ``--repeat``) and printed as ratios to the first:
 
 0. *compiled floor*: the hammer's whole step (contacts, loads, monitoring, leapfrog kick)
    from :mod:`structural.kernels` in one compiled loop, many steps per call (needs numba);
+   and the model's own kernel ``hammer_macro`` (the same plus the staggered energies, the
+   outputs, the work bookkeeping and the contact-event test) in one compiled loop;
 1. *model*: :meth:`structural.hammer_model.HammerModel.evaluate` + ``step`` with a
    scripted follower-top motion (target: within 3x of the floor);
 2. *numpy model*: the same on the pure-numpy path (no kernel);
@@ -105,6 +107,35 @@ def floor_loop(ham: Hammer, n: int, h: float) -> float:
     return (time.perf_counter() - t0) / n
 
 
+def macro_floor_loop(ham: Hammer, n: int, h: float) -> float:
+    """The model's own kernel (``hammer_macro``: outputs, bookkeeping, step, event test)
+    called from one compiled loop, many steps per call: the floor of exactly the model's
+    compiled arithmetic, without Python or dispatch."""
+    if not kernels.NUMBA:
+        return math.nan
+    import numba
+
+    @numba.njit
+    def loop(steps, h, CG, R, V, F, sc):
+        g = 0
+        for i in range(steps):
+            kernels.hammer_macro(CG, R, V, F, sc, g, 1.0 * i * h, h, h)
+            for k in range(5):
+                F[0, k] = F[1, k]
+            g = (g + 1) % 3
+        return sc[48]
+
+    m = HammerModel(ham.spec())
+    m.initialise(0.0)
+    m.evaluate(0.0)  # the state into the kernel's ring
+    args = (h, m._CG, m._R.copy(), m._V.copy(), m._F.copy(), m._sc.copy())
+    loop(2, *args)
+    args = (h, m._CG, m._R.copy(), m._V.copy(), m._F.copy(), m._sc.copy())
+    t0 = time.perf_counter()
+    loop(n, *args)
+    return (time.perf_counter() - t0) / n
+
+
 def full_run(kw: dict, n: int, h: float) -> tuple[float, float]:
     s = System("bench")
     s.add("pile", DashpotPile(Z=pile_impedance(math.pi * (0.9144 - 0.0254) * 0.0254), k=1e9))
@@ -134,9 +165,10 @@ def main() -> None:
           f"substeps = {args.substeps}; stable macro step <= {probe.max_step() * 1e6:.1f} us; h = {args.h * 1e6:g} us; "
           f"kernels {'compiled (numba)' if kernels.NUMBA else 'NOT compiled (numba missing)'}")
     N, R = args.steps, args.repeat
-    t = {k: math.inf for k in ("floor", "model", "numpy", "comp")}
+    t = {k: math.inf for k in ("floor", "macro", "model", "numpy", "comp")}
     for _ in range(R):  # round robin: the machine's load hits every variant alike
         t["floor"] = min(t["floor"], floor_loop(Hammer(**kw), N, args.h))
+        t["macro"] = min(t["macro"], macro_floor_loop(Hammer(**kw), N, args.h))
         t["model"] = min(t["model"], model_loop(Hammer(**kw), N, args.h))
         t["numpy"] = min(t["numpy"], model_loop(Hammer(**kw), N, args.h, kernel=False))
         t["comp"] = min(t["comp"], component_loop(Hammer(**kw), N, args.h))
@@ -146,6 +178,8 @@ def main() -> None:
     base = t["floor"] if math.isfinite(t["floor"]) else t["model"]
     us = {k: v * 1e6 for k, v in t.items()}
     print(f"compiled floor (whole step, one loop):      {us['floor']:8.2f} us per step   ratio 1.00")
+    print(f"model's own kernel (hammer_macro, one loop): {us['macro']:7.2f} us per step   ratio {t['macro'] / base:5.2f}"
+          f"  (model / this: {t['model'] / t['macro']:.2f})")
     print(f"model (evaluate + step):                    {us['model']:8.2f} us per step   ratio {t['model'] / base:5.2f}"
           f"  (target <= 3: {'met' if t['model'] <= 3 * base else 'NOT met'})")
     print(f"numpy model (no kernel):                    {us['numpy']:8.2f} us per step   ratio {t['numpy'] / base:5.2f}")
