@@ -253,6 +253,11 @@ class HammerModel:
         # step size) with f_g and m_row, a ring of three states the integrator's arrays are
         # views of, scratch rows, the flags now and after the step, parameters and results
         self._macro = self.integrator.kernel and s.substeps == 1
+        # kernels.hammer_reeval relies on the anvil being a node of its own in M and K
+        iA = self.iA
+        if self._macro and not (np.all(self.M[iA, :iA] == 0.0) and np.all(self.K[iA] == 0.0)
+                                and np.all(self.K[:, iA] == 0.0)):
+            raise AssertionError(f"{s.label}: the anvil must be a node of its own in M and K")
         # parameters, bookkeeping and outputs (layout: kernels.hammer_macro, hammer_outputs);
         # the work bookkeeping lives here on both paths (properties W, F_prev, ... below)
         self._sc = np.zeros(kernels.HAMMER_SC)
@@ -405,7 +410,16 @@ class HammerModel:
                 self._sync_ring()
             h = self._h_next
             sc = self._sc
-            kernels.hammer_macro(self._CG, self._R, self._V, self._F, sc, self._g, w_head, h, integ.h_last or 0.0)
+            p = self._pending
+            if p is not None and p[0] == integ.steps and p[2] == h:
+                if p[1] == w_head:
+                    return  # evaluated already for these inputs
+                # the same state and step with another w_head (the master propagating): only
+                # the anvil-follower spring changes
+                kernels.hammer_reeval(self._CG, self._R, self._V, self._F, sc, self._g, w_head, h)
+            else:
+                kernels.hammer_macro(self._CG, self._R, self._V, self._F, sc, self._g, w_head, h,
+                                     integ.h_last or 0.0)
             self._pending = (integ.steps, w_head, h) if h else None
             self.out = sc[48:59].tolist()
             return

@@ -22,7 +22,7 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 
-__all__ = ["NUMBA", "P", "band", "half_bandwidth", "cholesky_band", "band_matvec", "pack", "cd_step", "cd_step_any", "pile_step", "pile_outputs", "band_solve", "cd_kick", "hammer_monitor", "hammer_contacts", "hammer_staggered", "hammer_step", "hammer_outputs", "hammer_macro", "HAMMER_BK", "HAMMER_SC", "cd_step_diag", "modal_step", "dot", "compiled"]
+__all__ = ["NUMBA", "P", "band", "half_bandwidth", "cholesky_band", "band_matvec", "pack", "cd_step", "cd_step_any", "pile_step", "pile_outputs", "band_solve", "cd_kick", "hammer_monitor", "hammer_contacts", "hammer_staggered", "hammer_step", "hammer_flags", "hammer_outputs", "hammer_macro", "hammer_reeval", "HAMMER_BK", "HAMMER_SC", "cd_step_diag", "modal_step", "dot", "compiled"]
 
 try:  # pragma: no cover - depends on the environment
     if os.environ.get("PILECOSIM_NO_NUMBA"):
@@ -357,19 +357,25 @@ def hammer_step(h, w_f, cached, C, w, Kw, v_half, v_base, kick, f_g, m_row, hp, 
         for k in range(w.shape[0]):
             r[k] = loads[k] - Kw[k]
         band_solve(C, r, a)
+    hammer_flags(d_ra, d_af, v_half, m_row, hp, flags)
+    cd_kick(kick, h, a, w, v_base, C, out)
+    return p_ra, p_sh, f
+
+
+@_jit
+def hammer_flags(d_ra, d_af, v_half, m_row, hp, flags):
+    """The contact flags of a step from t_n (:meth:`HammerModel._update_flags`), in place."""
     if d_ra > 0.0:
         flags[0] = 1
     elif flags[0] != 0 and flags[1] == 0 and flags[3] == 0 and flags[4] != 0:
         p = 0.0
-        for k in range(nR):
+        for k in range(int(hp[0])):
             p += m_row[k] * v_half[k]
-        if p <= hp[6] * v_half[iA]:
+        if p <= hp[6] * v_half[int(hp[3])]:
             flags[1] = 1
     if flags[0] != 0 and d_af <= 0.0:
         flags[2] = 1
     flags[4] = 1
-    cd_kick(kick, h, a, w, v_base, C, out)
-    return p_ra, p_sh, f
 
 
 #: layout of the hammer's scalar array (kernels.hammer_macro, HammerModel._sc)
@@ -463,29 +469,67 @@ def hammer_macro(CG, R, V, F, sc, g, w_f, h, h_last):
     b = HAMMER_BK + 8 * g
     hammer_outputs(sc, flags, w_f, b)
     if h > 0.0:
-        # the work booked up to t_n and t_n's forces, for the state after the step
-        bn = HAMMER_BK + 8 * gn
-        sc[bn] = sc[59]
-        sc[bn + 1], sc[bn + 2], sc[bn + 3], sc[bn + 4] = f, f, p_ra, p_sh
-        sc[bn + 5], sc[bn + 6], sc[bn + 7] = w_f, sc[b + 5] if sc[b + 7] != 0.0 else w_f, 1.0
         for k in range(5):
             flags_new[k] = flags[k]
-        wn = R[gn]
         hammer_step(h, w_f, True, CG, w, Kw, v_half, v_base, h if started else 0.5 * h, f_g, m_row, sc, flags_new,
-                    loads, a, wn)
-        wn = wn[0]
-        ev = 0.0
-        if (w[iS] - w[iA]) * (wn[iS] - wn[iA]) < 0.0:
-            ev += 2.0
-        if flags[1] == 0 and (w[iR] - w[iA]) * (wn[iR] - wn[iA]) < 0.0:
-            ev += 1.0
-        sc[18] = ev
-        for k in range(5):
-            if flags_new[k] != flags[k]:
-                sc[19] = 1.0
-        # the state outputs at t_n+1 (HammerModel.state_outputs)
-        sc[60], sc[61], sc[62] = wn[iA], wn[iR] - wn[iA], wn[iS] - wn[iA]
-        sc[63], sc[64] = flags_new[1], flags_new[2]
+                    loads, a, R[gn])
+        _hammer_after_step(sc, flags, flags_new, w, R[gn, 0], b, HAMMER_BK + 8 * gn, w_f)
+
+
+@_jit
+def _hammer_after_step(sc, flags, flags_new, w, wn, b, bn, w_f):
+    """:func:`hammer_macro`'s results of a step (``w`` -> ``wn``): the bookkeeping for the
+    state after it (slot ``bn``, from slot ``b``), the contact events, whether the flags
+    changed, the state outputs and flags after it."""
+    iR, iS, iA = int(sc[1]), int(sc[2]), int(sc[3])
+    # the work booked up to t_n and t_n's forces
+    sc[bn] = sc[59]
+    sc[bn + 1], sc[bn + 2], sc[bn + 3], sc[bn + 4] = sc[10], sc[10], sc[8], sc[9]
+    sc[bn + 5], sc[bn + 6], sc[bn + 7] = w_f, sc[b + 5] if sc[b + 7] != 0.0 else w_f, 1.0
+    ev = 0.0
+    if (w[iS] - w[iA]) * (wn[iS] - wn[iA]) < 0.0:
+        ev += 2.0
+    if flags[1] == 0 and (w[iR] - w[iA]) * (wn[iR] - wn[iA]) < 0.0:
+        ev += 1.0
+    sc[18] = ev
+    sc[19] = 0.0
+    for k in range(5):
+        if flags_new[k] != flags[k]:
+            sc[19] = 1.0
+    # the state outputs at t_n+1 (HammerModel.state_outputs)
+    sc[60], sc[61], sc[62] = wn[iA], wn[iR] - wn[iA], wn[iS] - wn[iA]
+    sc[63], sc[64] = flags_new[1], flags_new[2]
+
+
+@_jit
+def hammer_reeval(CG, R, V, F, sc, g, w_f, h):
+    """:func:`hammer_macro` again on the same state and step ``h > 0`` for another follower
+    top ``w_f`` (the master propagating its inputs): only the anvil-follower spring depends
+    on ``w_f``, and the anvil is a node of its own in ``M`` and ``K`` (no coupling terms),
+    so only the anvil's acceleration, velocity and displacement, the flags, the outputs
+    and the bookkeeping change; the results equal a full call's to the bit."""
+    iR, iS, iA = int(sc[1]), int(sc[2]), int(sc[3])
+    gn = (g + 1) % 3
+    w, v_half = R[g, 0], R[g, 1]
+    wn = R[gn]
+    flags, flags_new = F[0], F[1]
+    started = flags[4] != 0
+    v_base = v_half if started else V[4]
+    loads, a = V[0], V[1]
+    p_ra, p_sh, f, d_ra, d_af = hammer_contacts(w, w_f, flags[1] != 0, iR, iS, iA, sc[4], sc[5])
+    loads[iA] = CG[15, iA]
+    loads[iA] += p_ra + p_sh - f
+    a[iA] = ((loads[iA] - R[g, 2, iA]) * CG[8, iA]) * CG[8, iA]  # band_solve on a node of its own
+    sc[10], sc[12] = f, d_af
+    b = HAMMER_BK + 8 * g
+    hammer_outputs(sc, flags, w_f, b)
+    for k in range(5):
+        flags_new[k] = flags[k]
+    hammer_flags(d_ra, d_af, v_half, CG[16], sc, flags_new)
+    vn = v_base[iA] + (h if started else 0.5 * h) * a[iA]
+    wn[1, iA] = vn
+    wn[0, iA] = w[iA] + h * vn
+    _hammer_after_step(sc, flags, flags_new, w, wn[0], b, HAMMER_BK + 8 * gn, w_f)
 
 
 @_jit

@@ -386,6 +386,28 @@ def test_event_retake_compiled_equals_numpy_and_state_roundtrips():
         assert m.P_prev == after[2]["P_prev"] and m.F_store == after[2]["F_store"]
 
 
+def test_evaluating_again_with_other_inputs_changes_nothing():
+    """The master may evaluate the hammer several times per step as its inputs propagate;
+    the compiled path then updates only what depends on w_head (hammer_reeval).  Outputs
+    and state equal, to the bit, those of a hammer evaluated once per step."""
+    spec = Hammer(dz=0.5).spec()
+    once, many = HammerModel(spec), HammerModel(spec)
+    h = 2e-6
+    for m in (once, many):
+        m.initialise(0.0)
+    for i in range(3000):
+        w = 0.3 * i * h * (1.0 - math.exp(-i * h / 2e-4))
+        for w_try in (w - 2e-6, w + 1e-5, w):  # the last is the one the step uses
+            many.evaluate(w_try)
+        once.evaluate(w)
+        assert many.out == once.out and many.state_outputs() == once.state_outputs()
+        once.step(h, w, 0.3)
+        many.step(h, w, 0.3)
+    assert once.retakes == many.retakes > 0
+    a, b = once.get_state()["integrator"], many.get_state()["integrator"]
+    assert all(np.array_equal(a[k], b[k]) for k in ("w", "w_prev", "v_half", "Kw"))
+
+
 def test_select_outputs_skips_only_the_energy_outputs():
     """Hammer.select_outputs: with no energy output read, the energy and work outputs are
     NaN and every other output and the state are bitwise those of a hammer computing all."""
