@@ -195,8 +195,9 @@ def test_energy_closure_over_the_whole_undamped_run():
     events").  The issue's 0.1 % is therefore not met to the letter: this asserts what is
     (with margin: the chatter's event sequence depends on round-off, and the numpy path,
     equal to the compiled one to 1e-8 of the blow up to 0.3 s, ends at 1.30e-3) and that
-    the interfaces themselves book alike over the whole second.  About 25 s with numba on a
-    quiet machine (record_every=10), about 135 s on the numpy path."""
+    the interfaces themselves book alike over the whole second.  About 10 s with numba on a
+    quiet machine (record_every=10; 80 s measured on a loaded one), about 135 s on the
+    numpy path."""
     r = B.build(damping=False).run(1.0, H, record=B.RECORD, record_every=10, progress=False)
     E0 = float(r["hammer.E_ram_kin"][0])
     bal = B.energy_closure(r)
