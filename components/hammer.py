@@ -9,7 +9,10 @@ Conventions: z down, compression positive, SI units; ``alpha`` and ``azimuth`` i
 (alpha is validated to lie in [0, 10] degrees and the error says so in both units).
 ``F_head(t_n) = k_A max(0, w_A(t_n) - w_head(t_n))`` depends directly on ``w_head``
 (declared feedthrough); the state advances t_n -> t_n + h with ``substeps`` internal
-steps, the follower top extrapolated with ``v_head`` (used for nothing else).  The energy
+steps, the follower top extrapolated with ``v_head`` (used for nothing else), and a step
+in which the casing-anvil or ram-anvil spring opens or closes is retaken with that spring
+in ``event_substeps`` substeps.  :meth:`Hammer.select_outputs` leaves the energy and work
+outputs NaN when the run reads none of them.  The energy
 outputs are the scheme's discrete energy at t - h/2 and ``W_follower`` the centred work on
 the ``w_head`` sequence, so hammer and pile energies close together (docs/physics.md).
 :meth:`Hammer.lateral_properties` gives the casing and attached masses for the pile's
@@ -128,6 +131,7 @@ class Hammer(Component):
     # numerics
     dz: float = parameter(0.25, unit="m", description="target node spacing of ram and casing", validator=_node_spacing)
     substeps: int = parameter(1, description="internal leapfrog steps per macro step", validator=_whole_positive)
+    event_substeps: int = parameter(16, description="leapfrog steps a macro step is retaken in when the casing-anvil or ram-anvil spring opens or closes within it (1: never retaken; with substeps = 1 only)", validator=_whole_positive)
     second_impact: bool = parameter(False, description="let the ram bounce freely after it left the anvil")
     rigid_ram: bool = parameter(False, description="ram as one rigid mass (verification)")
 
@@ -172,6 +176,7 @@ class Hammer(Component):
             azimuth=self.azimuth,
             dz=self.dz,
             substeps=int(self.substeps),
+            event_substeps=int(self.event_substeps),
             second_impact=bool(self.second_impact),
             rigid_ram=bool(self.rigid_ram),
             anvil_height=self.anvil_height,
@@ -200,6 +205,16 @@ class Hammer(Component):
         self._publish_state()
         self.evaluate()
 
+    #: the outputs that need the energy and work bookkeeping
+    ENERGY_OUTPUTS = frozenset({"E_ram_kin", "E_kin", "E_strain", "E_pot", "W_follower"})
+
+    def select_outputs(self, names: frozenset[str] | None) -> None:
+        """Compute the energy and work outputs (:attr:`ENERGY_OUTPUTS`) only if one of them is
+        read (``names``: the output ports the run reads; None: all).  Unread, they are NaN for
+        the whole run; the state and every other output are the same to the bit."""
+        self._model.monitor = names is None or not self.ENERGY_OUTPUTS.isdisjoint(names)
+        self.evaluate()
+
     def initialise(self) -> None:
         self._model.initialise(self.w_head)
         self._publish_state()
@@ -215,16 +230,9 @@ class Hammer(Component):
     def evaluate(self) -> None:
         m = self._model
         m.evaluate(self.w_head)
-        self.F_head = m.F_head
-        self.Q_head_x = m.Q_x
-        self.Q_head_y = m.Q_y
-        self.contact_anvil_follower = m.contact_af
-        self.v_ram = m.v_ram
-        self.E_ram_kin = m.E_ram_kin
-        self.E_kin = m.E_kin
-        self.E_strain = m.E_strain
-        self.E_pot = m.E_pot
-        self.W_follower = m.W_follower
+        (self.F_head, _, self.Q_head_x, self.Q_head_y, af, self.v_ram, self.E_ram_kin, self.E_kin, self.E_strain,
+         self.E_pot, self.W_follower) = m.out  # HammerModel.OUTPUTS
+        self.contact_anvil_follower = af != 0.0
 
     def do_step(self, t: float, h: float) -> None:
         try:

@@ -43,7 +43,12 @@ by exactly the centred work of its loads, ``r_n . (w_{n+1} - w_{n-1}) / 2``:
 
 With one internal step per macro step, ``E_kin + E_strain + E_pot + W_follower`` is then
 conserved to round-off except for a second-order residue each time a spring opens or
-closes (under ``k (v h)^2 / 8`` per event).  Before the first step the outputs are the
+closes (under ``k (v h)^2 / 8`` per event).  A step in which the casing-anvil or ram-anvil
+spring opens or closes is therefore retaken with that spring resolved in
+``event_substeps`` substeps (multiple time stepping, :meth:`HammerModel._retake`; the
+anvil-follower force stays F_head(t_n), what the pile receives), which cuts their residue
+6- to 60-fold; the anvil-follower events, at the interface, keep theirs
+(docs/physics.md, "Contact events").  Before the first step the outputs are the
 physical energies at t0 (the ram at ``v0``).  ``E_ram_kin`` and ``v_ram`` are the ram's at
 t_n, from the velocity ``v_{n-1/2} + h/2 a_n``.
 """
@@ -88,6 +93,7 @@ class HammerSpec:
     azimuth: float
     dz: float
     substeps: int = 1
+    event_substeps: int = 16
     second_impact: bool = False
     rigid_ram: bool = False
     anvil_height: float = 0.2
@@ -238,17 +244,41 @@ class HammerModel:
         self.h_stable = stable_step(self.M, K_closed)  # per internal step
 
         self.integrator = CentralDifference(self.M, self.K, None, energies=False, kernel=kernel)
-        # compiled path: [ram made, ram released, blow over, second impact allowed, started],
-        # the scalar parameters and the monitoring buffers
+        # [ram made, ram released, blow over, second impact allowed, steps taken > 0]
         self._flags = np.zeros(5, np.int64)
-        self._flags[3] = s.second_impact
-        self._flags_spare = self._flags.copy()
         self._pending: tuple[Any, ...] | None = None
-        self._h_next: float | None = None  # the step size step() was last called with
-        self._hp = np.array([nR, self.iR, self.iS, self.iA, s.k_A, s.k_H, self.m_ram], float)
-        self._buffers = tuple(np.empty(n) for _ in range(4))
-        # undamped: one set of kernel constants (K band, factor of M) for every step size
-        self._C = self.integrator.kernel_constants(0.0) if self.integrator.kernel else None
+        self._h_next = 0.0  # the step size step() was last called with (0: none yet)
+        # compiled path (one internal step per macro step): one kernel call per macro step on
+        # few packed arrays (kernels.hammer_macro): the constants (undamped: one set for every
+        # step size) with f_g and m_row, a ring of three states the integrator's arrays are
+        # views of, scratch rows, the flags now and after the step, parameters and results
+        self._macro = self.integrator.kernel and s.substeps == 1
+        # kernels.hammer_reeval relies on the anvil being a node of its own in M and K
+        iA = self.iA
+        if self._macro and not (np.all(self.M[iA, :iA] == 0.0) and np.all(self.K[iA] == 0.0)
+                                and np.all(self.K[:, iA] == 0.0)):
+            raise AssertionError(f"{s.label}: the anvil must be a node of its own in M and K")
+        # parameters, bookkeeping and outputs (layout: kernels.hammer_macro, hammer_outputs);
+        # the work bookkeeping lives here on both paths (properties W, F_prev, ... below)
+        self._sc = np.zeros(kernels.HAMMER_SC)
+        self._state_out: tuple[Any, ...] | None = None  # state_outputs() of the last compiled step
+        self._h_ok = math.nan  # the last step size found stable
+        self._sc[:7] = (nR, self.iR, self.iS, self.iA, s.k_A, s.k_H, self.m_ram)
+        self._sc[20:24] = (math.sin(s.alpha), math.cos(s.azimuth), math.sin(s.azimuth), 1.0)
+        b = kernels.HAMMER_BK
+        self._bks = tuple(self._sc[b + 8 * g: b + 8 * g + 8] for g in range(3))  # one per state of the ring
+        self._bk = self._bks[0]  # the current state's (the numpy path: always this one)
+        if self._macro:
+            m_pad = np.zeros(n)
+            m_pad[:nR] = self.m_row
+            self._CG = np.ascontiguousarray(np.vstack([self.integrator.kernel_constants(0.0), self.f_g, m_pad]))
+            self._R = np.zeros((3, 3, n))
+            self._views = tuple(tuple(self._R[g]) for g in range(3))
+            self._V = np.zeros((5, n))
+            self._F = np.zeros((2, 5), np.int64)
+            self._g = 0
+            self._ring_w: np.ndarray | None = None  # integ.w while the integrator's arrays are ring views
+            self._flags = self._F[0]
         self._sin_a = math.sin(s.alpha)
         self._cos_az = math.cos(s.azimuth)
         self._sin_az = math.sin(s.azimuth)
@@ -277,14 +307,19 @@ class HammerModel:
         self.ram_made = False
         self.ram_released = False
         self.blow_over = False
+        self._flags[3] = s.second_impact
         self._flags[4] = 0  # no step taken
+        #: macro steps retaken for a contact event since initialise (a diagnostic, not state)
+        self.retakes = 0
         self.W = 0.0
         self.F_prev: float | None = None  # contact forces and follower top of the last step
+        self.F_store = 0.0  # the anvil-follower force in the spring's staggered energy (F_prev but after a retake)
         self.P_prev = (0.0, 0.0)
         self.wh_prev = 0.0
         self.wh_prev2 = 0.0  # the follower top one step before that
         # summed in the order of the monitoring, so that E_pot(t0) is exactly zero
         self.E_pot0 = kernels.dot(self.f_g, self.w_init) if self.integrator.kernel else float(self.f_g @ self.w_init)
+        self._sc[7] = self.E_pot0
         self._cache: tuple[Any, ...] | None = None
         self._pending = None
         self.evaluate(w_head)
@@ -299,11 +334,11 @@ class HammerModel:
     def get_state(self) -> dict[str, Any]:
         return {"integrator": self.integrator.get_state(), "ram_made": self.ram_made,
                 "ram_released": self.ram_released, "blow_over": self.blow_over, "W": self.W,
-                "F_prev": self.F_prev, "P_prev": self.P_prev, "wh_prev": self.wh_prev, "wh_prev2": self.wh_prev2}
+                "F_prev": self.F_prev, "F_store": self.F_store, "P_prev": self.P_prev, "wh_prev": self.wh_prev, "wh_prev2": self.wh_prev2}
 
     def set_state(self, st: dict[str, Any]) -> None:
         self.integrator.set_state(st["integrator"])
-        for k in ("ram_made", "ram_released", "blow_over", "W", "F_prev", "P_prev", "wh_prev", "wh_prev2"):
+        for k in ("ram_made", "ram_released", "blow_over", "W", "F_prev", "F_store", "P_prev", "wh_prev", "wh_prev2"):
             setattr(self, k, st[k])
         self._flags[4] = self.integrator.steps > 0
         self._cache = None
@@ -367,62 +402,75 @@ class HammerModel:
     # ------------------------------------------------------------------ monitoring
     def evaluate(self, w_head: float) -> None:
         """Outputs at the current communication point for follower top ``w_head``."""
-        s = self.spec
         integ = self.integrator
+        if self._macro:
+            # the same quantities as the numpy branch, and the step that usually follows
+            # (same state, w_head and h), in one compiled call
+            if integ.w is not self._ring_w:
+                self._sync_ring()
+            h = self._h_next
+            sc = self._sc
+            p = self._pending
+            if p is not None and p[0] == integ.steps and p[2] == h:
+                if p[1] == w_head:
+                    return  # evaluated already for these inputs
+                # the same state and step with another w_head (the master propagating): only
+                # the anvil-follower spring changes
+                kernels.hammer_reeval(self._CG, self._R, self._V, self._F, sc, self._g, w_head, h)
+            else:
+                kernels.hammer_macro(self._CG, self._R, self._V, self._F, sc, self._g, w_head, h,
+                                     integ.h_last or 0.0)
+            self._pending = (integ.steps, w_head, h) if h else None
+            self.out = sc[48:59].tolist()
+            return
+        s = self.spec
         w = integ.w
         nR = self.nR
-        if integ.kernel:
-            # the same quantities as the numpy branch, in one compiled call
-            loads, a, v, Mv = self._buffers  # read by step() only (through the cache)
-            v_base, kick = self._velocity_base()
-            v_k = v_base if integ.steps == 0 else integ.v_half  # the kinetic energy's velocity
-            h = self._h_next
-            if h is not None and s.substeps == 1:
-                # the step that usually follows (same state, w_head and h) in the same call
-                first = integ.v0 is not None
-                vs_base, vs_kick = (integ.v0, 0.5 * h) if first else (integ.v_half, h)
-                out = np.empty((4, self.n))
-                flags_new = self._flags_spare
-                p_ra, p_sh, f, d_ra, d_af, e_ram, e_kin, p_ram, wkw, fgw = kernels.hammer_evaluate_step(
-                    self._C, w, integ.w_prev, integ.Kw, v_base, kick, v_k, w_head, self.f_g, self.m_row, self._hp,
-                    loads, a, v, Mv,
-                    h, integ.v_half, vs_base, vs_kick, self._flags, flags_new, out)
-                self._pending = (integ.steps, w_head, h, out, flags_new)
-            else:
-                p_ra, p_sh, f, d_ra, d_af, e_ram, e_kin, p_ram, wkw, fgw = kernels.hammer_evaluate(
-                    self._C, w, integ.w_prev, integ.Kw, v_base, kick, v_k, w_head, self.ram_released, self.f_g,
-                    self.m_row, self._hp, loads, a, v, Mv)
-            contacts = (p_ra, p_sh, f, d_ra, d_af)
-        else:
-            contacts = self._contacts(w_head)
-            p_ra, p_sh, f, _, _ = contacts
-            loads = self._loads(p_ra, p_sh, f)
-            a = integ.acceleration(loads)
-            v = integ.velocity(a=a)  # v_{n-1/2} + h/2 a_n
-            v_k = v if integ.steps == 0 else integ.v_half  # the kinetic energy's velocity
+        contacts = self._contacts(w_head)
+        p_ra, p_sh, f, _, _ = contacts
+        loads = self._loads(p_ra, p_sh, f)
+        a = integ.acceleration(loads)
+        v = integ.velocity(a=a)  # v_{n-1/2} + h/2 a_n
+        v_k = v if integ.steps == 0 else integ.v_half  # the kinetic energy's velocity
+        p_ram = float(self.m_row @ v[:nR])
+        if self.monitor:
             e_ram, e_kin = 0.5 * float(v[:nR] @ (self.M[:nR, :nR] @ v[:nR])), 0.5 * float(v_k @ (self.M @ v_k))
-            p_ram, wkw = float(self.m_row @ v[:nR]), float(integ.w_prev @ integ.Kw)
+            wkw = float(integ.w_prev @ integ.Kw)
             fgw = 0.5 * (float(self.f_g @ w) + float(self.f_g @ integ.w_prev))
         # step() reuses these while state and w_head are unchanged (same arithmetic)
         self._cache = (integ.steps, w_head, contacts, loads, a)
-        self.F_head = f
         q = f * self._sin_a if not self.blow_over else 0.0
-        self.Q = q
-        self.Q_x = q * self._cos_az
-        self.Q_y = q * self._sin_az
-        self.contact_af = f > 0.0
-        self.E_ram_kin = e_ram
-        self.E_kin = e_kin
-        self.v_ram = p_ram / self.m_ram
+        v_ram = p_ram / self.m_ram
+        if not self.monitor:  # energy and work bookkeeping not asked for: NaN, never stale
+            nan = math.nan
+            self.out = [f, q, q * self._cos_az, q * self._sin_az, float(f > 0.0), v_ram, nan, nan, nan, nan, nan]
+            return
         # the springs' staggered energies P_{n-1} P_n / 2k (at t0: the physical P_0^2 / 2k)
-        f_p, (pra_p, psh_p) = (f, (p_ra, p_sh)) if self.F_prev is None else (self.F_prev, self.P_prev)
-        self.E_strain = 0.5 * wkw + 0.5 * (pra_p * p_ra / s.k_A + f_p * f / s.k_A + psh_p * p_sh / s.k_H)
-        self.E_pot = self.E_pot0 - fgw
-        self.W_follower = self._work_to(w_head)
+        f_p, (pra_p, psh_p) = (f, (p_ra, p_sh)) if self.F_prev is None else (self.F_store, self.P_prev)
+        e_strain = 0.5 * wkw + 0.5 * (pra_p * p_ra / s.k_A + f_p * f / s.k_A + psh_p * p_sh / s.k_H)
+        self.out = [f, q, q * self._cos_az, q * self._sin_az, float(f > 0.0), v_ram, e_ram, e_kin, e_strain,
+                    self.E_pot0 - fgw, self._work_to(w_head)]
+
+    #: the names of :attr:`out`, the outputs of the last :meth:`evaluate` (also properties)
+    OUTPUTS = ("F_head", "Q", "Q_x", "Q_y", "contact_af", "v_ram", "E_ram_kin", "E_kin", "E_strain", "E_pot",
+               "W_follower")
+    F_head = property(lambda self: self.out[0], doc="F_head (N): the anvil-follower force, compression +")
+    Q = property(lambda self: self.out[1], doc="lateral shear on the follower top (N)")
+    Q_x = property(lambda self: self.out[2], doc="lateral shear, x (N)")
+    Q_y = property(lambda self: self.out[3], doc="lateral shear, y (N)")
+    contact_af = property(lambda self: self.out[4] != 0.0, doc="anvil-follower spring in compression")
+    v_ram = property(lambda self: self.out[5], doc="ram mean velocity (m/s) at t_n")
+    E_ram_kin = property(lambda self: self.out[6], doc="ram kinetic energy at t_n (J)")
+    E_kin = property(lambda self: self.out[7], doc="kinetic energy, the scheme's at t_n - h/2 (J)")
+    E_strain = property(lambda self: self.out[8], doc="strain energy (rods, springs), the scheme's at t_n - h/2 (J)")
+    E_pot = property(lambda self: self.out[9], doc="gravity potential energy from t0, at t_n - h/2 (J)")
+    W_follower = property(lambda self: self.out[10], doc="centred work of F_head on the follower top (J)")
 
     def state_outputs(self) -> tuple[float, float, float, bool, bool, bool]:
         """(w_anvil, d_ram_anvil, d_casing_anvil, contact_ra, contact_sh, first blow not over)
         at the current state, in one call (the properties below, for the component's ports)."""
+        if self._state_out is not None and self.integrator.w is self._ring_w:
+            return self._state_out
         w = self.integrator.w
         w_a = float(w[self.iA])
         d_ra = float(w[self.iR]) - w_a
@@ -459,6 +507,24 @@ class HammerModel:
 
     def step(self, h: float, w_head: float, v_head: float) -> None:
         """Advance t_n -> t_n + h with the follower top at ``w_head + s v_head`` (s in [0, h))."""
+        if h != self._h_ok:
+            self._check_step(h)
+            self._h_ok = h
+        if self._macro:
+            self._fast_step(h, w_head, v_head)
+            return
+        n_sub = self.spec.substeps
+        dl = h / n_sub
+        retake = n_sub == 1 and self.spec.event_substeps > 1 and not self._macro
+        mark = self._mark() if retake else None
+        self._step_once(h, dl, w_head, v_head)
+        if retake:
+            fast = self._internal_event(mark)
+            if fast[0] or fast[1]:
+                self._restore(mark)
+                self._retake(h, w_head, v_head, self.spec.event_substeps, fast)
+
+    def _check_step(self, h: float) -> None:
         n_sub = self.spec.substeps
         dl = h / n_sub
         if not dl <= self.h_stable * (1.0 + 1e-12):  # tolerance: h = max_step() passes
@@ -468,17 +534,12 @@ class HammerModel:
                 f"k_A = {self.spec.k_A:g} N/m, m_anvil = {self.spec.m_anvil:g} kg; use h <= "
                 f"{self.max_step():.6g} s or more substeps"
             )
+
+    def _step_once(self, h: float, dl: float, w_head: float, v_head: float) -> None:
+        """The macro step as ``spec.substeps`` leapfrog steps of ``dl`` (compiled or numpy)."""
+        n_sub = self.spec.substeps
         integ = self.integrator
         c = self._cache
-        if integ.kernel and n_sub == 1:
-            self._h_next = h
-            p = self._pending
-            self._pending = None
-            if p is not None and p[0] == integ.steps and p[1] == w_head and p[2] == h:
-                self._commit(h, w_head, c[2][:3], c[4], p[3], p[4])
-            else:
-                self._kernel_step(dl, w_head, c is not None and c[0] == integ.steps and c[1] == w_head)
-            return
         if c is not None and c[0] == integ.steps and c[1] == w_head:
             _, _, (p_ra, p_sh, f, d_ra, d_af), loads, a = c
         else:
@@ -496,6 +557,100 @@ class HammerModel:
             integ.step(dl, loads, integ.acceleration(loads))
             self.P_prev = (p_ra, p_sh)  # the springs' energies follow the last internal step
 
+    # ------------------------------------------------------------------ contact events
+    _MARK = ("w", "w_prev", "v_half", "v_half_prev", "v0", "Kw", "h_last", "steps")
+
+    def _mark(self) -> tuple[Any, ...]:
+        """References to the state at t_n (the integrator rebinds its arrays, never mutates
+        them) for :meth:`_restore`."""
+        integ = self.integrator
+        return (tuple(getattr(integ, k) for k in self._MARK), self._flags.copy(),
+                (self.W, self.F_prev, self.F_store, self.P_prev, self.wh_prev, self.wh_prev2))
+
+    def _restore(self, mark: tuple[Any, ...]) -> None:
+        integ = self.integrator
+        for k, v in zip(self._MARK, mark[0]):
+            setattr(integ, k, v)
+        self._flags[:] = mark[1]
+        self.W, self.F_prev, self.F_store, self.P_prev, self.wh_prev, self.wh_prev2 = mark[2]
+        self._cache = None
+        self._pending = None
+
+    def _internal_event(self, mark: tuple[Any, ...]) -> tuple[bool, bool]:
+        """Whether the ram-anvil (before the release) and the casing-anvil spring opened or
+        closed strictly within t_n (``mark``) -> t_n+1 (the current state): a gap exactly
+        zero at t_n (the ram touching the anvil at t0) leaves no error to resolve."""
+        w0, w1 = mark[0][0], self.integrator.w
+        iR, iS, iA = self.iR, self.iS, self.iA
+        return (not mark[1][1] and (w0[iR] - w0[iA]) * (w1[iR] - w1[iA]) < 0.0,
+                (w0[iS] - w0[iA]) * (w1[iS] - w1[iA]) < 0.0)
+
+    def _retake(self, h: float, w_head: float, v_head: float, m: int, fast: tuple[bool, bool]) -> None:
+        """The macro step t_n -> t_n + h again, the springs that opened or closed within it
+        (``fast`` = (ram-anvil, casing-anvil)) resolved by ``m`` substeps of ``dl = h/m``
+        (docs/physics.md, "Contact events").
+
+        Multiple time stepping (impulse / r-RESPA form of the leapfrog): the slow forces
+        (rods, gravity, a spring that keeps its state, and the anvil-follower force held at
+        F_head(t_n), the force the pile receives for this step, so impulse and work across
+        the interface stay what both sides book) kick once at t_n with weight ``h`` as in
+        every other step; the fast springs kick at every substep point, with weight
+        ``(h + dl)/2`` at t_n and t_n+1 (where they meet the plain steps on either side) and
+        ``dl`` in between; the drifts are ``dl``.  With the fast springs idle this is exactly
+        the plain step.  The state at t_n+1 is left on the macro grid: the spring kick of
+        weight ``h`` that the next plain step gives at t_n+1 is pre-compensated by
+        ``-(h - dl)/2`` and the staggered energy's previous point is
+        ``w_n* = w_{n+1} - h v_{n+1/2}``, so the next step telescopes exactly (the springs'
+        staggered energies take their linear forces at ``w_n*``).
+        """
+        integ = self.integrator
+        s = self.spec
+        dl = h / m
+        steps = integ.steps
+        fra, fsh = fast
+        self.retakes += 1
+        p_ra, p_sh, f, d_ra, d_af = self._contacts(w_head)
+        self._book(w_head, p_ra, p_sh, f)
+        self._update_flags(d_ra, d_af)  # the first blow ends on F_head(t_n) only (held over the step)
+        a_slow = integ.acceleration(self._loads(0.0 if fra else p_ra, 0.0 if fsh else p_sh, f))
+        first = integ.v0 is not None
+        v = (integ.v0 + (0.5 * h) * a_slow) if first else (integ.v_half + h * a_slow)
+        v = v + (0.5 * (dl if first else h + dl)) * self._fast(p_ra if fra else 0.0, p_sh if fsh else 0.0)
+        integ.v0 = None
+        w = integ.w
+        for j in range(1, m + 1):
+            w = w + dl * v
+            integ.w, integ.v_half = w, v
+            p_ra, p_sh, _, d_ra, _ = self._contacts(w_head + (j * dl) * v_head)
+            a_fast = self._fast(p_ra if fra else 0.0, p_sh if fsh else 0.0)
+            if j < m:
+                self._update_flags(d_ra, 1.0)
+                v = v + dl * a_fast
+        v = v - (0.5 * (h - dl)) * a_fast
+        w_star = w - h * v
+        integ.w_prev, integ.w, integ.Kw = w_star, w, self.K @ w
+        integ.v_half_prev, integ.v_half, integ.h_last, integ.steps = v, v, h, steps + 1
+        self._flags[4] = 1
+        # the springs' staggered energies P* P_{n+1} / 2k with the linear force at w_n*
+        # (unclipped: the next step then changes them by exactly P_{n+1} (d_{n+2} - d*) / 2
+        # while a spring stays closed; an open spring at t_n+1 stores nothing either way)
+        w_a = w_star[self.iA]
+        self.P_prev = (0.0 if self.ram_released else s.k_A * (w_star[self.iR] - w_a), s.k_H * (w_star[self.iS] - w_a))
+        self.F_store = s.k_A * (w_a - w_head)
+
+    def _fast(self, p_ra: float, p_sh: float) -> np.ndarray:
+        """``M^-1`` times the loads of the ram-anvil and casing-anvil springs alone."""
+        r = np.zeros(self.n)
+        r[self.iR] -= p_ra
+        r[self.iS] -= p_sh
+        r[self.iA] += p_ra + p_sh
+        integ = self.integrator
+        if integ.kernel:
+            out = np.empty(self.n)
+            kernels.band_solve(integ.kernel_constants(0.0), r, out)
+            return out
+        return integ.solver(0.0).solve(r)
+
     def _work_to(self, w_head: float) -> float:
         """W_follower at t_n: the centred work of F_head up to the last step,
         ``sum_k F_k (w_head,k+1 - w_head,k-1) / 2`` (the pile's own booking)."""
@@ -508,36 +663,96 @@ class HammerModel:
         self.W = self._work_to(w_head)
         self.wh_prev2 = w_head if self.F_prev is None else self.wh_prev
         self.F_prev = f
+        self.F_store = f
         self.P_prev = (p_ra, p_sh)
         self.wh_prev = w_head
 
-    def _kernel_step(self, h: float, w_head: float, cached: bool) -> None:
-        """:meth:`step` with one internal step, by the compiled kernel (the same arithmetic)."""
+    def _fast_step(self, h: float, w_head: float, v_head: float) -> None:
+        """:meth:`step` on the compiled path: the step :meth:`evaluate` computed for these
+        inputs (or computed now), taken, or retaken in substeps if it holds a contact event."""
         integ = self.integrator
-        c = self._cache
-        loads, a = (c[3], c[4]) if cached else self._buffers[:2]
-        first = integ.v0 is not None
-        v_base, kick = (integ.v0, 0.5 * h) if first else (integ.v_half, h)
-        flags = self._flags_spare
-        flags[:] = self._flags
-        out = np.empty((4, self.n))
-        forces = kernels.hammer_step(h, w_head, cached, self._C, integ.w, integ.Kw, integ.v_half, v_base,
-                                     kick, self.f_g, self.m_row, self._hp, flags, loads, a, out)
-        self._commit(h, w_head, forces, a, out, flags)
-
-    def _commit(self, h: float, w_head: float, forces: tuple[float, float, float], a: np.ndarray,
-                out: np.ndarray, flags: np.ndarray) -> None:
-        """Take a step a kernel computed: the work up to t_n, the new flags and state;
-        ``forces`` = (P_RA, P_H, F_head) at t_n."""
-        integ = self.integrator
-        self._cache = None
-        self._book(w_head, *forces)
-        self._flags, self._flags_spare = flags, self._flags
-        first = integ.v0 is not None
-        integ.advance(h, out, ())
-        if first:  # the half kick from v0: v_{-1/2} = v0 - h/2 a_0
-            integ.v_half_prev = integ.v0 - (0.5 * h) * a
+        sc = self._sc
+        if self._pending != (integ.steps, w_head, h):
+            if integ.w is not self._ring_w:
+                self._sync_ring()
+            kernels.hammer_macro(self._CG, self._R, self._V, self._F, sc, self._g, w_head, h, integ.h_last or 0.0)
+        self._pending = None
+        self._h_next = h
+        ev, changed = sc[18:20].tolist()
+        if ev and self.spec.event_substeps > 1:
+            self._state_out = None
+            self._retake(h, w_head, v_head, self.spec.event_substeps, (ev != 2.0, ev >= 2.0))
+            return
+        F = self._F
+        if changed:
+            F[0] = F[1]
+        g = self._g = (self._g + 1) % 3
+        self._bk = self._bks[g]  # the work up to t_n and t_n's forces, booked by the kernel
+        if integ.v0 is not None:  # the half kick from v0: v_{-1/2} = v0 - h/2 a_0
+            integ.v_half_prev = integ.v0 - (0.5 * h) * self._V[1]
             integ.v0 = None
+        else:
+            integ.v_half_prev = integ.v_half
+        integ.w_prev = integ.w
+        w, integ.v_half, integ.Kw = self._views[g]
+        integ.w = self._ring_w = w
+        integ.h_last = h
+        integ.steps += 1
+        w_a, d_ra, d_sh, released, over = sc[60:65].tolist()
+        self._state_out = (w_a, d_ra, d_sh, d_ra > 0.0 and not released, d_sh > 0.0, not over)
+
+    def _sync_ring(self) -> None:
+        """Copy the integrator's state into the ring (after initialise, set_state or a
+        retake gave it new arrays) and make its arrays views of the ring again."""
+        integ = self.integrator
+        R, g = self._R, self._g
+        gp = (g + 2) % 3
+        R[gp, 0], R[gp, 1] = integ.w_prev, integ.v_half_prev
+        R[g, 0], R[g, 1], R[g, 2] = integ.w, integ.v_half, integ.Kw
+        if integ.v0 is not None:
+            self._V[4] = integ.v0
+        integ.w, integ.v_half, integ.Kw = self._views[g]
+        integ.w_prev, integ.v_half_prev = self._views[gp][0], self._views[gp][1]
+        self._ring_w = integ.w
+
+    # the work bookkeeping lives in the kernels' scalar array (both paths)
+    def _bk_property(i: int, doc: str) -> property:  # noqa: N805 - a class-body helper
+        return property(lambda self: float(self._bk[i]), lambda self, v: self._bk.__setitem__(i, v), doc=doc)
+
+    W = _bk_property(0, "work of F_head on the follower top booked up to the last step (J)")
+    F_store = _bk_property(2, "the anvil-follower force in the spring's staggered energy (F_prev but after a retake)")
+    wh_prev = _bk_property(5, "the follower top at the last step (m)")
+    wh_prev2 = _bk_property(6, "the follower top one step before that (m)")
+    del _bk_property
+
+    @property
+    def F_prev(self) -> float | None:
+        """F_head of the last step (N); None before the first."""
+        return float(self._bk[1]) if self._bk[7] else None
+
+    @F_prev.setter
+    def F_prev(self, v: float | None) -> None:
+        self._bk[7] = v is not None
+        self._bk[1] = 0.0 if v is None else v
+
+    @property
+    def P_prev(self) -> tuple[float, float]:
+        """(P_RA, P_H) in the springs' staggered energy: the forces at the last step (N)."""
+        return float(self._bk[3]), float(self._bk[4])
+
+    @P_prev.setter
+    def P_prev(self, v: tuple[float, float]) -> None:
+        self._bk[3], self._bk[4] = v
+
+    @property
+    def monitor(self) -> bool:
+        """Compute the energy and work outputs in :meth:`evaluate` (False: they read NaN; the
+        state and every other output are unchanged)."""
+        return bool(self._sc[23])
+
+    @monitor.setter
+    def monitor(self, on: bool) -> None:
+        self._sc[23] = bool(on)
 
     # the contact flags live in one small array the compiled step updates in place
     ram_made = property(lambda self: bool(self._flags[0]), lambda self, v: self._flags.__setitem__(0, bool(v)),

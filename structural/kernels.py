@@ -22,7 +22,7 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 
-__all__ = ["NUMBA", "P", "band", "half_bandwidth", "cholesky_band", "band_matvec", "pack", "cd_step", "cd_step_any", "pile_step", "PILE_SCALARS", "PILE_STATE_ROWS", "band_solve", "cd_kick", "hammer_monitor", "hammer_contacts", "hammer_staggered", "hammer_evaluate", "hammer_step", "hammer_evaluate_step", "cd_step_diag", "modal_step", "dot", "compiled"]
+__all__ = ["NUMBA", "P", "band", "half_bandwidth", "cholesky_band", "band_matvec", "pack", "cd_step", "cd_step_any", "pile_step", "PILE_SCALARS", "PILE_STATE_ROWS", "band_solve", "cd_kick", "hammer_monitor", "hammer_contacts", "hammer_staggered", "hammer_step", "hammer_flags", "hammer_outputs", "hammer_macro", "hammer_reeval", "HAMMER_BK", "HAMMER_SC", "cd_step_diag", "modal_step", "dot", "compiled"]
 
 try:  # pragma: no cover - depends on the environment
     if os.environ.get("PILECOSIM_NO_NUMBA"):
@@ -479,26 +479,12 @@ def hammer_staggered(C, w, w_prev, Kw, v_half, f_g, tmp):
 
 
 @_jit
-def hammer_evaluate(C, w, w_prev, Kw, v_base, kick, v_half, w_f, released, f_g, m_row, hp, loads, a, v, Mv):
-    """Contacts, loads and :func:`hammer_monitor` at t_n in one call; ``hp`` = (n_ram, i_R,
-    i_S, i_A, k_A, k_H, m_ram).  Returns the contacts' five values, the ram's kinetic energy
-    and momentum at t_n and the three :func:`hammer_staggered` terms (``v_half``: the
-    velocity of the last half step, ``v0`` before the first)."""
-    nR, iR, iS, iA = int(hp[0]), int(hp[1]), int(hp[2]), int(hp[3])
-    p_ra, p_sh, f, d_ra, d_af = hammer_contacts(w, w_f, released, iR, iS, iA, hp[4], hp[5])
-    hammer_loads(f_g, p_ra, p_sh, f, iR, iS, iA, loads)
-    e_ram, _, p_ram, _, _ = hammer_monitor(C, loads, Kw, w, v_base, kick, nR, m_row, f_g, a, v, Mv)
-    e_kin, wkw, fgw = hammer_staggered(C, w, w_prev, Kw, v_half, f_g, Mv)
-    return p_ra, p_sh, f, d_ra, d_af, e_ram, 0.5 * e_kin, p_ram, wkw, fgw
-
-
-@_jit
 def hammer_step(h, w_f, cached, C, w, Kw, v_half, v_base, kick, f_g, m_row, hp, flags, loads, a, out):
     """One leapfrog step of the hammer (:meth:`HammerModel.step`, one internal step): the
     contacts, loads and ``a`` at t_n unless ``cached`` (then ``loads``, ``a`` hold them), the
     contact flags ``flags`` = [ram made, ram released, blow over, second impact allowed,
     steps taken > 0] updated in place, the kick ``v_new = v_base + kick a`` into ``out``
-    (``hp`` as in :func:`hammer_evaluate`).  Returns (P_RA, P_H, F_head) at t_n."""
+    (``hp`` = (n_ram, i_R, i_S, i_A, k_A, k_H, m_ram)).  Returns (P_RA, P_H, F_head) at t_n."""
     nR, iR, iS, iA = int(hp[0]), int(hp[1]), int(hp[2]), int(hp[3])
     p_ra, p_sh, f, d_ra, d_af = hammer_contacts(w, w_f, flags[1] != 0, iR, iS, iA, hp[4], hp[5])
     if not cached:
@@ -507,32 +493,179 @@ def hammer_step(h, w_f, cached, C, w, Kw, v_half, v_base, kick, f_g, m_row, hp, 
         for k in range(w.shape[0]):
             r[k] = loads[k] - Kw[k]
         band_solve(C, r, a)
-    if d_ra > 0.0:
-        flags[0] = 1
-    elif flags[0] != 0 and flags[1] == 0 and flags[3] == 0 and flags[4] != 0:
-        p = 0.0
-        for k in range(nR):
-            p += m_row[k] * v_half[k]
-        if p <= hp[6] * v_half[iA]:
-            flags[1] = 1
-    if flags[0] != 0 and d_af <= 0.0:
-        flags[2] = 1
-    flags[4] = 1
+    hammer_flags(d_ra, d_af, v_half, m_row, hp, flags)
     cd_kick(kick, h, a, w, v_base, C, out)
     return p_ra, p_sh, f
 
 
 @_jit
-def hammer_evaluate_step(C, w, w_prev, Kw, v_base, kick, v_k, w_f, f_g, m_row, hp, loads, a, v, Mv,
-                         h, v_half, v_base_s, kick_s, flags, flags_new, out):
-    """:func:`hammer_evaluate` and, on its loads and acceleration, the :func:`hammer_step` of
-    size ``h`` that usually follows (flags updated into ``flags_new``, state into ``out``):
-    one call per macro step when the master evaluates and then steps with the same inputs."""
-    for k in range(flags.shape[0]):
+def hammer_flags(d_ra, d_af, v_half, m_row, hp, flags):
+    """The contact flags of a step from t_n (:meth:`HammerModel._update_flags`), in place."""
+    if d_ra > 0.0:
+        flags[0] = 1
+    elif flags[0] != 0 and flags[1] == 0 and flags[3] == 0 and flags[4] != 0:
+        p = 0.0
+        for k in range(int(hp[0])):
+            p += m_row[k] * v_half[k]
+        if p <= hp[6] * v_half[int(hp[3])]:
+            flags[1] = 1
+    if flags[0] != 0 and d_af <= 0.0:
+        flags[2] = 1
+    flags[4] = 1
+
+
+#: layout of the hammer's scalar array (kernels.hammer_macro, HammerModel._sc)
+HAMMER_BK = 24  # 3 bookkeeping slots of 8, one per state of the ring
+HAMMER_SC = 65  # 48-58 the outputs, 59 the work, 60-64 the state outputs after the step
+
+
+@_jit
+def hammer_outputs(sc, flags, w_f, b):
+    """The hammer's outputs at t_n from the contact and monitoring values in ``sc`` 8-17
+    (:func:`hammer_macro`), into ``sc`` 48-58: F_head, Q, Q_x, Q_y, anvil-follower contact,
+    v_ram, E_ram_kin, E_kin, E_strain, E_pot, W_follower (:meth:`HammerModel.evaluate`),
+    59 the work up to t_n.
+    In: 7 E_pot(t0), 20-22 sin(alpha), cos and sin(azimuth), 23 monitor (0: the energy
+    and work outputs are NaN), ``b``..``b + 7`` the bookkeeping (W, F_prev, F_store, P_RA
+    and P_H of the last step, w_head of the last step and of the one before, a step taken)."""
+    p_ra, p_sh, f = sc[8], sc[9], sc[10]
+    q = f * sc[20] if flags[2] == 0 else 0.0
+    sc[48], sc[49], sc[50], sc[51] = f, q, q * sc[21], q * sc[22]
+    sc[52] = 1.0 if f > 0.0 else 0.0
+    sc[53] = sc[15] / sc[6]
+    has = sc[b + 7] != 0.0
+    # the centred work of F_head up to the last step (59: kept when not reported)
+    sc[59] = sc[b] + 0.5 * sc[b + 1] * (w_f - sc[b + 6]) if has else sc[b]
+    if sc[23] == 0.0:
+        for k in range(54, 59):
+            sc[k] = np.nan
+        return
+    sc[58] = sc[59]
+    kA, kH = sc[4], sc[5]
+    f_p, pra_p, psh_p = (sc[b + 2], sc[b + 3], sc[b + 4]) if has else (f, p_ra, p_sh)
+    sc[54], sc[55] = sc[13], sc[14]
+    sc[56] = 0.5 * sc[16] + 0.5 * (pra_p * p_ra / kA + f_p * f / kA + psh_p * p_sh / kH)
+    sc[57] = sc[7] - sc[17]
+
+
+@_jit
+def hammer_macro(CG, R, V, F, sc, g, w_f, h, h_last):
+    """The hammer's whole macro step in one call, on few packed arguments (numba's dispatch
+    costs per argument): the outputs at t_n and, with ``h > 0``, the leapfrog step that
+    follows (:meth:`structural.hammer_model.HammerModel.evaluate` and ``step``, one internal
+    step; the numpy branch there is the same arithmetic).
+
+    ``CG`` (17, n): :func:`pack` rows and ``f_g``, ``m_row`` (zero-padded); ``R`` (3, 3, n):
+    a ring of states (w, v_half, Kw), generation ``g`` current and ``g - 1`` its previous
+    (``w_prev``), the step written into ``g + 1``; ``V`` (5, n): loads, a, v, M v, v0;
+    ``F`` (2, 5) int: the flags of :func:`hammer_step` now (row 0) and after the step
+    (row 1); ``sc``: in 0-6 (n_ram, i_R, i_S, i_A, k_A, k_H, m_ram), out 8-17 the five
+    contact values, ram kinetic energy, kinetic energy (staggered), ram momentum,
+    ``w_prev . K w``, ``f_g . (w + w_prev)/2``, 18 the contact events of the step (1: the
+    ram-anvil, 2: the casing-anvil spring changed sign strictly within it), 19 whether the
+    flags changed; the outputs of :func:`hammer_outputs` (48-59) from the bookkeeping slot
+    of generation ``g`` (``24 + 8 g``), and with the step the bookkeeping after it into the
+    slot of ``g + 1``, the anvil's displacement and the ram-anvil and casing-anvil gaps
+    after it (60-62), and the flags ram released and blow over after it (63, 64).  Before
+    the first step (flag 4 clear) the velocity is ``v0``."""
+    nR, iR, iS, iA = int(sc[0]), int(sc[1]), int(sc[2]), int(sc[3])
+    gp = (g + 2) % 3
+    gn = (g + 1) % 3
+    w, v_half, Kw, w_prev = R[g, 0], R[g, 1], R[g, 2], R[gp, 0]
+    f_g, m_row = CG[15], CG[16]
+    loads, a, v, Mv = V[0], V[1], V[2], V[3]
+    flags, flags_new = F[0], F[1]
+    started = flags[4] != 0
+    v_base = v_half if started else V[4]
+    p_ra, p_sh, f, d_ra, d_af = hammer_contacts(w, w_f, flags[1] != 0, iR, iS, iA, sc[4], sc[5])
+    hammer_loads(f_g, p_ra, p_sh, f, iR, iS, iA, loads)
+    # hammer_monitor and hammer_staggered with one M product: M v_n = M v_base + kick r,
+    # r = loads - K w = M a_n (equal to round-off)
+    n = w.shape[0]
+    for k in range(n):
+        v[k] = loads[k] - Kw[k]
+    band_solve(CG, v, a)
+    band_matvec(CG[10:15], v_base, Mv)
+    kick = 0.5 * h_last if started else 0.0
+    e_ram = p_ram = e_kin = wkw = fg0 = fg1 = 0.0
+    for k in range(n):
+        vk = v_base[k] + kick * a[k]
+        if k < nR:
+            e_ram += vk * (Mv[k] + kick * v[k])
+            p_ram += m_row[k] * vk
+        e_kin += v_base[k] * Mv[k]
+        wkw += w_prev[k] * Kw[k]
+        fg0 += f_g[k] * w[k]
+        fg1 += f_g[k] * w_prev[k]
+        v[k] = vk
+    sc[8], sc[9], sc[10], sc[11], sc[12] = p_ra, p_sh, f, d_ra, d_af
+    sc[13], sc[14], sc[15], sc[16], sc[17] = 0.5 * e_ram, 0.5 * e_kin, p_ram, wkw, 0.5 * (fg0 + fg1)
+    sc[18] = 0.0
+    sc[19] = 0.0
+    b = HAMMER_BK + 8 * g
+    hammer_outputs(sc, flags, w_f, b)
+    if h > 0.0:
+        for k in range(5):
+            flags_new[k] = flags[k]
+        hammer_step(h, w_f, True, CG, w, Kw, v_half, v_base, h if started else 0.5 * h, f_g, m_row, sc, flags_new,
+                    loads, a, R[gn])
+        _hammer_after_step(sc, flags, flags_new, w, R[gn, 0], b, HAMMER_BK + 8 * gn, w_f)
+
+
+@_jit
+def _hammer_after_step(sc, flags, flags_new, w, wn, b, bn, w_f):
+    """:func:`hammer_macro`'s results of a step (``w`` -> ``wn``): the bookkeeping for the
+    state after it (slot ``bn``, from slot ``b``), the contact events, whether the flags
+    changed, the state outputs and flags after it."""
+    iR, iS, iA = int(sc[1]), int(sc[2]), int(sc[3])
+    # the work booked up to t_n and t_n's forces
+    sc[bn] = sc[59]
+    sc[bn + 1], sc[bn + 2], sc[bn + 3], sc[bn + 4] = sc[10], sc[10], sc[8], sc[9]
+    sc[bn + 5], sc[bn + 6], sc[bn + 7] = w_f, sc[b + 5] if sc[b + 7] != 0.0 else w_f, 1.0
+    ev = 0.0
+    if (w[iS] - w[iA]) * (wn[iS] - wn[iA]) < 0.0:
+        ev += 2.0
+    if flags[1] == 0 and (w[iR] - w[iA]) * (wn[iR] - wn[iA]) < 0.0:
+        ev += 1.0
+    sc[18] = ev
+    sc[19] = 0.0
+    for k in range(5):
+        if flags_new[k] != flags[k]:
+            sc[19] = 1.0
+    # the state outputs at t_n+1 (HammerModel.state_outputs)
+    sc[60], sc[61], sc[62] = wn[iA], wn[iR] - wn[iA], wn[iS] - wn[iA]
+    sc[63], sc[64] = flags_new[1], flags_new[2]
+
+
+@_jit
+def hammer_reeval(CG, R, V, F, sc, g, w_f, h):
+    """:func:`hammer_macro` again on the same state and step ``h > 0`` for another follower
+    top ``w_f`` (the master propagating its inputs): only the anvil-follower spring depends
+    on ``w_f``, and the anvil is a node of its own in ``M`` and ``K`` (no coupling terms),
+    so only the anvil's acceleration, velocity and displacement, the flags, the outputs
+    and the bookkeeping change; the results equal a full call's to the bit."""
+    iR, iS, iA = int(sc[1]), int(sc[2]), int(sc[3])
+    gn = (g + 1) % 3
+    w, v_half = R[g, 0], R[g, 1]
+    wn = R[gn]
+    flags, flags_new = F[0], F[1]
+    started = flags[4] != 0
+    v_base = v_half if started else V[4]
+    loads, a = V[0], V[1]
+    p_ra, p_sh, f, d_ra, d_af = hammer_contacts(w, w_f, flags[1] != 0, iR, iS, iA, sc[4], sc[5])
+    loads[iA] = CG[15, iA]
+    loads[iA] += p_ra + p_sh - f
+    a[iA] = ((loads[iA] - R[g, 2, iA]) * CG[8, iA]) * CG[8, iA]  # band_solve on a node of its own
+    sc[10], sc[12] = f, d_af
+    b = HAMMER_BK + 8 * g
+    hammer_outputs(sc, flags, w_f, b)
+    for k in range(5):
         flags_new[k] = flags[k]
-    r = hammer_evaluate(C, w, w_prev, Kw, v_base, kick, v_k, w_f, flags[1] != 0, f_g, m_row, hp, loads, a, v, Mv)
-    hammer_step(h, w_f, True, C, w, Kw, v_half, v_base_s, kick_s, f_g, m_row, hp, flags_new, loads, a, out)
-    return r
+    hammer_flags(d_ra, d_af, v_half, CG[16], sc, flags_new)
+    vn = v_base[iA] + (h if started else 0.5 * h) * a[iA]
+    wn[1, iA] = vn
+    wn[0, iA] = w[iA] + h * vn
+    _hammer_after_step(sc, flags, flags_new, w, wn[0], b, HAMMER_BK + 8 * gn, w_f)
 
 
 @_jit
