@@ -187,31 +187,36 @@ def test_energy_closure_converges_and_meets_0_1_percent(undamped):
 
 
 def test_energy_closure_over_the_whole_undamped_run():
-    """The default length (1 s) undamped: the casing and the anvil keep chattering on their
-    springs (about 80 casing-anvil and 90 anvil-follower openings or closings).  Measured
-    closure 1.02e-3 of the blow (2.14e-3 in plain steps: the casing-anvil events' share went
-    from about 9e-4 to 1.6e-4); the anvil-follower events, at the hammer-pile interface where
-    both sides must book the same F_head(t_n), leave about 7.6e-4 (docs/physics.md, "Contact
-    events").  The issue's 0.1 % is therefore not met to the letter: this asserts what is
-    (with margin: the chatter's event sequence depends on round-off, and the numpy path,
-    equal to the compiled one to 1e-8 of the blow up to 0.3 s, ends at 1.30e-3) and that
-    the interfaces themselves book alike over the whole second.  About 10 s with numba on a
-    quiet machine (record_every=10; 80 s measured on a loaded one), about 135 s on the
-    numpy path."""
-    r = B.build(damping=False).run(1.0, H, record=B.RECORD, record_every=10, progress=False)
-    E0 = float(r["hammer.E_ram_kin"][0])
-    bal = B.energy_closure(r)
-    err = float(np.max(np.abs(bal - bal[0])) / E0)
-    hammer = r["hammer.E_kin"] + r["hammer.E_strain"] + r["hammer.E_pot"] + r["hammer.W_follower"]
-    print(f"\nwhole-run closure {err:.3e} of the blow; hammer's own {np.max(np.abs(hammer - hammer[0])) / E0:.3e}")
-    assert err < 1.5e-3
-    # all of it is the hammer's (its own balance with the work it gives the follower)
-    rest = bal - hammer
-    assert np.max(np.abs(rest - rest[0])) / E0 < 1e-6
-    mism = B.interface_mismatch(r)
-    assert np.max(np.abs(mism["hammer-pile (F_head)"])) / E0 < 1e-12
-    assert np.max(np.abs(mism["contact-pile (q_sleeve)"])) / E0 < 1e-6
-    assert np.max(np.abs(mism["contact-template (F, M_sleeve)"])) / E0 < 1e-6
+    """The whole default run (1.7 s at 40 m: the first lateral period) undamped, at the
+    default step and at half of it.  The casing and the anvil keep chattering on their
+    springs (a few hundred openings or closings); the hammer retakes its internal ones in
+    substeps, but the anvil-follower spring sits at the hammer-pile interface, where both
+    sides book the same F_head(t_n), so each of its events leaves ``k/2 d_n d_{n+1}``.
+    Measured: 1.97e-3 of the blow at h = 10 us, 2.7e-4 at 5 us (rate 2.85); the issue's
+    0.1 % over the whole run holds at 5 us, and the default 10 us, twice that, is what the
+    design runs use because they are damped (closure 3e-5 there: the chatter dies out).
+    Everything but the hammer's own balance drifts under 1e-6 of the blow, and the
+    interfaces book alike on both sides.  About 15 s with numba (record_every: one point
+    per 100 us)."""
+    stop = B.SCENARIO.stop()
+    errs = {}
+    for h in (H, H / 2):
+        r = B.build(damping=False).run(stop, h, record=B.RECORD, record_every=int(round(1e-4 / h)), progress=False)
+        E0 = float(r["hammer.E_ram_kin"][0])
+        bal = B.energy_closure(r)
+        errs[h] = float(np.max(np.abs(bal - bal[0])) / E0)
+        hammer = r["hammer.E_kin"] + r["hammer.E_strain"] + r["hammer.E_pot"] + r["hammer.W_follower"]
+        rest = bal - hammer  # all of the error is the hammer's (with the work it gives the follower)
+        assert np.max(np.abs(rest - rest[0])) / E0 < 1e-6
+        mism = B.interface_mismatch(r)
+        assert np.max(np.abs(mism["hammer-pile (F_head)"])) / E0 < 1e-12
+        assert np.max(np.abs(mism["contact-pile (q_sleeve)"])) / E0 < 1e-6
+        assert np.max(np.abs(mism["contact-template (F, M_sleeve)"])) / E0 < 1e-6
+    rate = math.log2(errs[H] / errs[H / 2])
+    print(f"\nwhole-run ({stop:g} s) closure {errs[H]:.3e} at h = 10 us, {errs[H / 2]:.3e} at 5 us; rate {rate:.2f}")
+    assert stop >= float(B.lateral_period()[0])
+    assert errs[H / 2] < 1e-3
+    assert 1.5 < rate < 4.0  # second order or better: the events' error falls with the step
 
 
 # ----------------------------------------------------------------------------- rigid sleeve twin
