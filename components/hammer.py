@@ -27,7 +27,7 @@ from typing import Any
 import attrs
 import numpy as np
 
-from cosim.component import Component, component
+from cosim.component import Component, component, reads_any
 from cosim.errors import ParameterError
 from cosim.ports import Causality, finite, in_range, input_port, non_negative, output_port, parameter, positive
 from components.pile import DENSITY, GRAVITY, POISSON_RATIO, YOUNGS_MODULUS
@@ -212,7 +212,7 @@ class Hammer(Component):
         """Compute the energy and work outputs (:attr:`ENERGY_OUTPUTS`) only if one of them is
         read (``names``: the output ports the run reads; None: all).  Unread, they are NaN for
         the whole run; the state and every other output are the same to the bit."""
-        self._model.monitor = names is None or not self.ENERGY_OUTPUTS.isdisjoint(names)
+        self._model.monitor = reads_any(names, self.ENERGY_OUTPUTS)
         self.evaluate()
 
     def initialise(self) -> None:

@@ -32,7 +32,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from cosim.component import Component, component
+from cosim.component import Component, component, reads_any
 from cosim.errors import ParameterError
 from cosim.ports import finite, in_range, input_port, non_negative, output_port, parameter, positive
 
@@ -294,7 +294,7 @@ class Pile(Component):
         """Energy and work bookkeeping only when one of those outputs is read (``None``:
         all); skipped, they read NaN for the whole run.  Other outputs and the motion are
         the same either way."""
-        self.model.set_energies(names is None or not ENERGY_OUTPUTS.isdisjoint(names))
+        self.model.set_energies(reads_any(names, ENERGY_OUTPUTS))
         self._publish()
 
     def initialise(self) -> None:

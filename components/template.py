@@ -31,7 +31,7 @@ from typing import Any
 
 import numpy as np
 
-from cosim.component import Component, component
+from cosim.component import Component, component, reads_any
 from cosim.errors import ParameterError
 from cosim.ports import input_port, non_negative, output_port, parameter, positive
 
@@ -160,9 +160,8 @@ class Template(Component):
         evaluate the accelerations only when one of theirs is; the others read NaN for the
         whole run.  Every other output and the state are the same to the bit either way
         (neither feeds back into the motion)."""
-        chosen = None if names is None else frozenset(names)
-        self._energies = chosen is None or not chosen.isdisjoint(_ENERGIES)
-        self._accelerations = chosen is None or not chosen.isdisjoint(_ACCELERATIONS)
+        self._energies = reads_any(names, _ENERGIES)
+        self._accelerations = reads_any(names, _ACCELERATIONS)
         self.model.energies = self._energies
         if not self._accelerations:
             self.model.acc[...] = math.nan

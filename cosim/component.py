@@ -51,7 +51,7 @@ from __future__ import annotations
 
 import copy
 import operator
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Collection, Sequence
 from typing import Any, ClassVar, TypeVar
 
 import attrs
@@ -59,9 +59,16 @@ import numpy as np
 
 from .ports import PORT_KEY, Causality, Port, VarType, coerce
 
-__all__ = ["Component", "component"]
+__all__ = ["Component", "component", "reads_any"]
 
 T = TypeVar("T")
+
+
+def reads_any(names: frozenset[str] | None, outputs: Collection[str]) -> bool:
+    """Whether a run that reads ``names`` (the argument of
+    :meth:`Component.select_outputs`; ``None``: every output) reads any of ``outputs``: the
+    test a component applies to each group of outputs it may skip computing."""
+    return names is None or not frozenset(outputs).isdisjoint(names)
 
 
 def component(cls: type[T]) -> type[T]:
