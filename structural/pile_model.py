@@ -177,6 +177,16 @@ def sleeve_node_indices(spec: PileSpec) -> np.ndarray:
         geo.z_nodes, geo.z_mudline, geo.dz)
 
 
+#: slot of each scalar output in :attr:`PileModel.out` (the layout :func:`kernels.pile_step` writes)
+_OUT = {name: i for i, name in enumerate(kernels.PILE_SCALARS)}
+
+
+def _out_slot(name: str) -> property:
+    """A read-only attribute: the scalar output ``name`` (J) in the model's output buffer."""
+    i = _OUT[name]
+    return property(lambda self: float(self.out[i]), doc=f"{name} (J), slot {i} of the output buffer")
+
+
 class PileModel:
     """State and stepping of the follower + pile + soil.
 
@@ -388,17 +398,18 @@ class PileModel:
     u = property(lambda self: self._state_view(0, True) if self.kernel else self.lateral.w,
                  doc="lateral displacements u_n (N+1, 2)")
     t_steps = property(lambda self: self.steps)
-    E_kin_ax = property(lambda self: float(self.out[5]))
-    E_strain_ax = property(lambda self: float(self.out[6]))
-    W_damp_ax = property(lambda self: float(self.out[7]))
-    W_ext_ax = property(lambda self: float(self.out[8]))
-    W_F_head = property(lambda self: float(self.out[9]))
-    E_kin_lat = property(lambda self: float(self.out[10]))
-    E_strain_lat = property(lambda self: float(self.out[11]))
-    W_damp_lat = property(lambda self: float(self.out[12]))
-    W_ext_lat = property(lambda self: float(self.out[13]))
-    W_Q_head = property(lambda self: float(self.out[14]))
-    W_sleeve = property(lambda self: float(self.out[15]))
+    # the energies and works: their slots of the output buffer (kernels.PILE_SCALARS)
+    E_kin_ax = _out_slot("E_kin_ax")
+    E_strain_ax = _out_slot("E_strain_ax")
+    W_damp_ax = _out_slot("W_damp_ax")
+    W_ext_ax = _out_slot("W_ext_ax")
+    W_F_head = _out_slot("W_F_head")
+    E_kin_lat = _out_slot("E_kin_lat")
+    E_strain_lat = _out_slot("E_strain_lat")
+    W_damp_lat = _out_slot("W_damp_lat")
+    W_ext_lat = _out_slot("W_ext_lat")
+    W_Q_head = _out_slot("W_Q_head")
+    W_sleeve = _out_slot("W_sleeve")
 
     def loads(self, F_head: float, Q_x: float, Q_y: float, q_x: np.ndarray, q_y: np.ndarray,
               q_z: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -477,11 +488,11 @@ class PileModel:
             dw, du = self.axial.dw, self.lateral.dw
             sn = self.sleeve_nodes
             o = self.out
-            o[9] += F_head * dw[0]
-            o[14] += Q_x * du[0, 0] + Q_y * du[0, 1]
-            o[15] += float(q_x @ du[sn, 0] + q_y @ du[sn, 1])
+            o[_OUT["W_F_head"]] += F_head * dw[0]
+            o[_OUT["W_Q_head"]] += Q_x * du[0, 0] + Q_y * du[0, 1]
+            o[_OUT["W_sleeve"]] += float(q_x @ du[sn, 0] + q_y @ du[sn, 1])
             if q_z is not None:
-                o[15] += float(q_z @ dw[sn])
+                o[_OUT["W_sleeve"]] += float(q_z @ dw[sn])
         self.refresh_outputs()
 
     def refresh_outputs(self) -> None:
@@ -495,10 +506,13 @@ class PileModel:
         o, v = self.out, self.out_views
         ax, lat = self.axial, self.lateral
         w, u = ax.w, lat.w
-        o[0], o[1], o[2], o[3], o[4] = w[0], self.head_velocity(), u[0, 0], u[0, 1], self.head_normal_force()
+        values = {"w_head": w[0], "v_head": self.head_velocity(), "u_head_x": u[0, 0], "u_head_y": u[0, 1],
+                  "N_head": self.head_normal_force()}
         if self.energies:
-            o[5:9] = ax.E_kin, ax.E_strain, ax.W_damp, ax.W_ext
-            o[10:14] = lat.E_kin, lat.E_strain, lat.W_damp, lat.W_ext
+            for part, it in (("ax", ax), ("lat", lat)):
+                values.update({f"{q}_{part}": getattr(it, q) for q in ("E_kin", "E_strain", "W_damp", "W_ext")})
+        for name, value in values.items():
+            o[_OUT[name]] = value
         v["N_gauge"][:] = self.normal_force(self.gauges)
         us, dus = self.sleeve_displacement(), self.sleeve_velocity()
         v["u_sleeve_x"][:], v["u_sleeve_y"][:] = us[:, 0], us[:, 1]
@@ -506,23 +520,6 @@ class PileModel:
         v["w_sleeve_z"][:] = self.sleeve_axial_displacement()
         v["v_sleeve_z"][:] = self.sleeve_axial_velocity()
         v["e_strain_axial"][:] = self.strain_energy_density()
-
-    def outputs(self, gauges: np.ndarray, u_s: np.ndarray, du_s: np.ndarray, N_g: np.ndarray,
-                e_ax: np.ndarray, w_s: np.ndarray | None = None, dw_s: np.ndarray | None = None) -> tuple[float, float]:
-        """The derived outputs of :attr:`out` copied into the given arrays (lateral sleeve
-        displacement and velocity (ns, 2), the forces at the ``gauges`` elements, the strain
-        energy per metre and, if given, the axial sleeve displacement and velocity (ns,));
-        returns the head velocity and normal force."""
-        v = self.out_views
-        u_s[:, 0], u_s[:, 1] = v["u_sleeve_x"], v["u_sleeve_y"]
-        du_s[:, 0], du_s[:, 1] = v["du_sleeve_x"], v["du_sleeve_y"]
-        N_g[...] = self.normal_force(gauges)
-        e_ax[...] = v["e_strain_axial"]
-        if w_s is not None:
-            w_s[...] = v["w_sleeve_z"]
-        if dw_s is not None:
-            dw_s[...] = v["v_sleeve_z"]
-        return float(self.out[1]), float(self.out[4])
 
     def field_views(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Views of the current displacements ``w``, ``u_x``, ``u_y`` (N+1,) each: of the

@@ -66,11 +66,10 @@ def test_kernel_step_with_axial_sleeve_load_equals_the_numpy_path() -> None:
     # the derived outputs (compiled call when numba is there) are the model's own values
     outs = []
     for m in (fast, ref):
-        bufs = (np.empty((ns, 2)), np.empty((ns, 2)), np.empty(3), np.empty(m.n_nodes - 1), np.empty(ns), np.empty(ns))
-        m.outputs(m.gauge_elements(), *bufs)
-        np.testing.assert_array_equal(bufs[4], m.w[m.sleeve_nodes])
-        assert np.max(np.abs(bufs[5] - m.sleeve_axial_velocity())) <= 1e-14 * np.max(np.abs(bufs[5]))
-        outs.append(bufs[5])
+        w_s, v_s = m.out_views["w_sleeve_z"].copy(), m.out_views["v_sleeve_z"].copy()
+        np.testing.assert_array_equal(w_s, m.w[m.sleeve_nodes])
+        assert np.max(np.abs(v_s - m.sleeve_axial_velocity())) <= 1e-14 * np.max(np.abs(v_s))
+        outs.append(v_s)
     assert np.max(np.abs(outs[0])) > 0
 
 
