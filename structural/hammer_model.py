@@ -515,7 +515,7 @@ class HammerModel:
             return
         n_sub = self.spec.substeps
         dl = h / n_sub
-        retake = n_sub == 1 and self.spec.event_substeps > 1 and not self._macro
+        retake = n_sub == 1 and self.spec.event_substeps > 1
         mark = self._mark() if retake else None
         self._step_once(h, dl, w_head, v_head)
         if retake:
@@ -716,14 +716,11 @@ class HammerModel:
         self._ring_w = integ.w
 
     # the work bookkeeping lives in the kernels' scalar array (both paths)
-    def _bk_property(i: int, doc: str) -> property:  # noqa: N805 - a class-body helper
-        return property(lambda self: float(self._bk[i]), lambda self, v: self._bk.__setitem__(i, v), doc=doc)
-
-    W = _bk_property(0, "work of F_head on the follower top booked up to the last step (J)")
-    F_store = _bk_property(2, "the anvil-follower force in the spring's staggered energy (F_prev but after a retake)")
-    wh_prev = _bk_property(5, "the follower top at the last step (m)")
-    wh_prev2 = _bk_property(6, "the follower top one step before that (m)")
-    del _bk_property
+    W = kernels.slot("_bk", 0, "work of F_head on the follower top booked up to the last step (J)", writable=True)
+    F_store = kernels.slot("_bk", 2, "the anvil-follower force in the spring's staggered energy (F_prev but after "
+                           "a retake)", writable=True)
+    wh_prev = kernels.slot("_bk", 5, "the follower top at the last step (m)", writable=True)
+    wh_prev2 = kernels.slot("_bk", 6, "the follower top one step before that (m)", writable=True)
 
     @property
     def F_prev(self) -> float | None:

@@ -17,12 +17,13 @@ the matrix); the Cholesky factor ``L`` of an SPD band matrix is scipy's lower fo
 from __future__ import annotations
 
 import os
+from typing import Any
 
 import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 
-__all__ = ["NUMBA", "P", "band", "half_bandwidth", "cholesky_band", "band_matvec", "pack", "cd_step", "cd_step_any", "pile_step", "PILE_SCALARS", "PILE_STATE_ROWS", "band_solve", "cd_kick", "hammer_monitor", "hammer_contacts", "hammer_staggered", "hammer_step", "hammer_flags", "hammer_outputs", "hammer_macro", "hammer_reeval", "HAMMER_BK", "HAMMER_SC", "cd_step_diag", "modal_step", "dot", "compiled"]
+__all__ = ["NUMBA", "P", "band", "half_bandwidth", "cholesky_band", "band_matvec", "pack", "cd_step", "cd_step_any", "pile_step", "slot", "PILE_SCALARS", "PILE_STATE_ROWS", "band_solve", "cd_kick", "hammer_monitor", "hammer_contacts", "hammer_staggered", "hammer_step", "hammer_flags", "hammer_outputs", "hammer_macro", "hammer_reeval", "HAMMER_BK", "HAMMER_SC", "cd_step_diag", "modal_step", "dot", "compiled"]
 
 try:  # pragma: no cover - depends on the environment
     if os.environ.get("PILECOSIM_NO_NUMBA"):
@@ -174,6 +175,19 @@ def cd_step_any(h, f, w, w_prev, v, C, energies, out, tmp):
     the state's shape receives ``w_new, v_new, Kw_new, dw``."""
     o = out.reshape((4, w.size))
     return cd_step(h, f.ravel(), w.ravel(), w_prev.ravel(), v.ravel(), C, energies, o[0], o[1], o[2], o[3], tmp.ravel())
+
+
+def slot(buffer: str, i: int, doc: str, writable: bool = False) -> property:
+    """An attribute of a model that is slot ``i`` of its array attribute ``buffer`` (one of the
+    packed layouts below, which a kernel reads and writes by index), as a float; settable
+    with ``writable``.  The buffer is looked up at each access, so the model may rebind it."""
+    def get(self: Any) -> float:
+        return float(getattr(self, buffer)[i])
+
+    def put(self: Any, value: float) -> None:
+        getattr(self, buffer)[i] = value
+
+    return property(get, put if writable else None, doc=doc)
 
 
 #: rows of the packed pile state (:func:`pile_step`): w_{n+1}, w_n, v_{n+1/2}, v_{n-1/2}

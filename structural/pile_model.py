@@ -183,8 +183,7 @@ _OUT = {name: i for i, name in enumerate(kernels.PILE_SCALARS)}
 
 def _out_slot(name: str) -> property:
     """A read-only attribute: the scalar output ``name`` (J) in the model's output buffer."""
-    i = _OUT[name]
-    return property(lambda self: float(self.out[i]), doc=f"{name} (J), slot {i} of the output buffer")
+    return kernels.slot("out", _OUT[name], f"{name} (J), slot {_OUT[name]} of the output buffer")
 
 
 class PileModel:
