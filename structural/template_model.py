@@ -641,12 +641,10 @@ class TemplateModel:
         """Advance t_n -> t_n + h with the sleeve loads at t_n."""
         integ = self.integ
         if integ._diag_kernel:
-            if type(loads) is not np.ndarray or loads.ndim != 1:
-                loads = np.ascontiguousarray(loads, float).reshape(-1)
             out = np.empty((4, self.n_modes))
             # the sleeves' motion at t_n+1 comes with the step, into self.motion
-            e = kernels.modal_step(h, loads, self._AT, self._constants(h), integ.w, integ.w_prev, integ.v_half,
-                                          integ.Kw, integ.energies, out, self.motion)
+            e = kernels.modal_step(h, _flat(loads), self._AT, self._constants(h), integ.w, integ.w_prev, integ.v_half,
+                                   integ.Kw, integ.energies, out, self.motion)
             integ.advance(h, out, e)
             self.W_sleeve += e[4]
             self.W_gravity += e[5]
@@ -691,9 +689,8 @@ class TemplateModel:
         and returned.  One compiled call on the kernel path."""
         integ = self.integ
         if integ._diag_kernel:
-            if type(loads) is not np.ndarray or loads.ndim != 1:
-                loads = np.ascontiguousarray(loads, float).reshape(-1)
-            kernels.modal_evaluate(loads, self._AT, self._constants(self._h), integ.v_half, integ.Kw, self._qa, self.acc)
+            kernels.modal_evaluate(_flat(loads), self._AT, self._constants(self._h), integ.v_half, integ.Kw, self._qa,
+                                   self.acc)
         else:
             np.dot(self._A, self.modal_acceleration(loads), out=self.acc)
         return self.acc
@@ -756,6 +753,14 @@ class TemplateModel:
         # the compiled step's sleeve motion goes with the state, so a restore is exact to the
         # bit; in place, for views of it
         self.motion[...] = s["motion"]
+
+
+def _flat(loads: Any) -> np.ndarray:
+    """The sleeve loads as the kernels read them: one flat float vector (the component's
+    own load vector passes through as it is, without a copy)."""
+    if type(loads) is np.ndarray and loads.ndim == 1:
+        return loads
+    return np.ascontiguousarray(loads, float).reshape(-1)
 
 
 def full_frequencies(spec: TemplateSpec, refinement: int = 1, supported: bool = True, **options: bool) -> np.ndarray:
