@@ -24,7 +24,8 @@ Files, under ``out_dir`` (see ``docs/sweeps.md``)::
     summary.csv         one row per case: parameters, status, elapsed, key numbers (units in
                         the header)
     summary.png         the key numbers against the swept parameter
-    sweep.json          the sweep's set-up (scenario, stop, step, record, parameter units)
+    sweep.json          the sweep's set-up (scenario, stop time given or None, the cases'
+                        stop times, step, record, parameter units)
 
 ``<key>`` is a hash of the scenario name, the case's parameters, stop time, step and
 recorded ports, so a case is recognised whatever its position in the list.  Re-running a
@@ -653,8 +654,9 @@ def sweep(
         raise
     cases_dir.mkdir(parents=True, exist_ok=True)
     stops = sorted({c.stop for c in cases})
-    _write_json(out / "sweep.json", {"scenario": scenario.name, "stop_time": stops[0] if len(stops) == 1 else stops,
-                                     "step": step,
+    # stop_time: the one given, or None when each case runs to its options' default (stop_times)
+    _write_json(out / "sweep.json", {"scenario": scenario.name, "stop_time": None if stop is None else float(stop),
+                                     "stop_times": stops, "step": step,
                                      "record": list(record) if record is not None else None,
                                      "record_every": record_every, "parameters": names,
                                      "parameter_units": units, "n_cases": len(cases), "written": _now()})
