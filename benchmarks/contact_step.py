@@ -39,7 +39,7 @@ def main() -> None:
     rows = []
     for compiled in (True, False):
         c = Contact(clearance=1e-4, friction=args.friction)
-        c._compiled = compiled
+        c.kernel = compiled
         c.setup()
         c.initialise()
         x, C, par, st = c._x, c._C, c._par, c._st

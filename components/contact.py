@@ -25,7 +25,7 @@ linear case (all springs closed) ``W_pile + W_sleeve = -(E_spring - E_spring(t0)
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -169,13 +169,14 @@ class Contact(Component):
         self.f_segment = st[lay["f_n"]]
         self._scalars = st[lay["s"]][:4]
         self._args = (x, self._C, self._par, st)
-        compiled = kernels.NUMBA if self._compiled is None else self._compiled
+        compiled = kernels.NUMBA if self.kernel is None else self.kernel
         self._evaluate = kernels.contact_evaluate if compiled else law.evaluate_state
         self._step = kernels.contact_step if compiled else law.step_state
         self.evaluate()
 
-    #: None: the compiled kernels when numba is installed; False: the numpy path (tests)
-    _compiled = None
+    #: evaluate on the compiled kernels (None: when numba is installed) or on the numpy path,
+    #: as :attr:`components.pile.Pile.kernel`
+    kernel: ClassVar[bool | None] = None
 
     def evaluate(self) -> None:
         """The outputs for the current inputs; the law is evaluated once per set of input

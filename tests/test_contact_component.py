@@ -199,7 +199,7 @@ def test_compiled_step_loop_matches_the_numpy_path(params: dict) -> None:
     runs = []
     for compiled in (True, False):
         c = Contact(**params)
-        c._compiled = compiled
+        c.kernel = compiled
         c.setup()
         c.initialise()
         runs.append(_drive(c))
@@ -216,7 +216,7 @@ def test_compiled_step_loop_matches_the_numpy_path(params: dict) -> None:
 @pytest.mark.parametrize("compiled", [True, False])
 def test_state_restore_is_exact(compiled: bool) -> None:
     c = Contact(clearance=3e-4, friction=0.3, friction_velocity=1e-2)
-    c._compiled = compiled
+    c.kernel = compiled
     c.setup()
     c.initialise()
     _drive(c, 5, seed=1)
